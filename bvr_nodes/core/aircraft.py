@@ -1,0 +1,259 @@
+"""One JSBSim aircraft: initial conditions, commands in, a state snapshot out.
+
+The wrapper keeps per-frame Python work at zero: :meth:`Aircraft.advance` only calls
+``FGFDMExec.run``; the state is read once per agent step through cached property nodes.
+
+Command convention (the paper's, section 3.3.2) — converted to JSBSim's once, here:
+
+| axis | range | +1 means | JSBSim property |
+| --- | --- | --- | --- |
+| aileron | [-1, 1] | roll right | ``fcs/aileron-cmd-norm`` |
+| elevator | [-1, 1] | nose up (stick back) | ``fcs/elevator-cmd-norm`` (sign flipped: JSBSim +1 is nose down) |
+| rudder | [-1, 1] | yaw right | ``fcs/rudder-cmd-norm`` (sign flipped: JSBSim +1 is yaw left) |
+| throttle | [0, 1] | full power (F-16: afterburner above 0.5) | ``fcs/throttle-cmd-norm`` |
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, fields
+
+import jsbsim
+
+from bvr_nodes.core import frames
+from bvr_nodes.core.frames import FT_TO_M, M_TO_FT
+
+#: JSBSim integration rate; one agent step is :data:`FRAMES_PER_STEP` frames.
+SIM_RATE_HZ = 60.0
+FRAMES_PER_STEP = 12
+AGENT_DT_S = FRAMES_PER_STEP / SIM_RATE_HZ
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """Normalised stick and throttle command in the paper's convention (see module table)."""
+
+    aileron: float = 0.0
+    elevator: float = 0.0
+    rudder: float = 0.0
+    throttle: float = 0.5
+
+    LOW = (-1.0, -1.0, -1.0, 0.0)
+    HIGH = (1.0, 1.0, 1.0, 1.0)
+
+    def as_tuple(self) -> tuple[float, float, float, float]:
+        return (self.aileron, self.elevator, self.rudder, self.throttle)
+
+    @classmethod
+    def from_axes(cls, axes) -> tuple[Command, bool]:
+        """Validate raw axes ``[aileron, elevator, rudder, throttle]``.
+
+        Returns the command and whether any axis was clamped into range. Raises ``ValueError``
+        naming the problem for a wrong length or a non-finite value, so a caller can hold the
+        previous command instead.
+        """
+        values = [float(a) for a in axes]
+        if len(values) != 4:
+            raise ValueError(f"expected 4 axes [aileron, elevator, rudder, throttle], got {len(values)}")
+        names = ("aileron", "elevator", "rudder", "throttle")
+        for name, v in zip(names, values):
+            if not math.isfinite(v):
+                raise ValueError(f"axis {name} is not finite ({v})")
+        clamped = [min(max(v, lo), hi) for v, lo, hi in zip(values, cls.LOW, cls.HIGH)]
+        return cls(*clamped), clamped != values
+
+
+@dataclass(frozen=True, slots=True)
+class InitialConditions:
+    """Where and how an aircraft starts.
+
+    | field | unit | meaning |
+    | --- | --- | --- |
+    | lat_deg, lon_deg | deg | geodetic position |
+    | altitude_m | m | height above mean sea level |
+    | heading_rad | rad | compass bearing of the nose (0 = north, clockwise) |
+    | speed_mps | m/s | true airspeed |
+    """
+
+    lat_deg: float
+    lon_deg: float
+    altitude_m: float
+    heading_rad: float
+    speed_mps: float
+
+
+@dataclass(frozen=True, slots=True)
+class AircraftState:
+    """Snapshot of one aircraft after a step, SI units.
+
+    | field | unit | frame / meaning |
+    | --- | --- | --- |
+    | time_s | s | simulation time |
+    | lat_rad, lon_rad | rad | geodetic position |
+    | east_m, north_m, up_m | m | ENU ``map`` position relative to the scenario origin |
+    | altitude_m | m | height above mean sea level |
+    | roll_rad, pitch_rad | rad | aerospace Euler angles (right wing down, nose up positive) |
+    | heading_rad | rad | compass bearing of the nose, [0, 2 pi) |
+    | u_mps, v_mps, w_mps | m/s | body FRD velocity |
+    | v_east_mps, v_north_mps, v_up_mps | m/s | ENU velocity over ground |
+    | p_radps, q_radps, r_radps | rad/s | body FRD angular rates |
+    | airspeed_mps | m/s | true airspeed |
+    | mach | - | Mach number |
+    | load_factor_g | g | normal load factor (1 in level flight) |
+    | alpha_rad | rad | angle of attack |
+    """
+
+    time_s: float
+    lat_rad: float
+    lon_rad: float
+    east_m: float
+    north_m: float
+    up_m: float
+    altitude_m: float
+    roll_rad: float
+    pitch_rad: float
+    heading_rad: float
+    u_mps: float
+    v_mps: float
+    w_mps: float
+    v_east_mps: float
+    v_north_mps: float
+    v_up_mps: float
+    p_radps: float
+    q_radps: float
+    r_radps: float
+    airspeed_mps: float
+    mach: float
+    load_factor_g: float
+    alpha_rad: float
+
+    def is_finite(self) -> bool:
+        return all(math.isfinite(getattr(self, f.name)) for f in fields(self))
+
+
+# (property, scale to SI) in the order the state needs them.
+_READ = (
+    ("simulation/sim-time-sec", 1.0),
+    ("position/lat-geod-rad", 1.0),
+    ("position/long-gc-rad", 1.0),
+    ("position/h-sl-meters", 1.0),
+    ("attitude/phi-rad", 1.0),
+    ("attitude/theta-rad", 1.0),
+    ("attitude/psi-rad", 1.0),
+    ("velocities/u-fps", FT_TO_M),
+    ("velocities/v-fps", FT_TO_M),
+    ("velocities/w-fps", FT_TO_M),
+    ("velocities/v-north-fps", FT_TO_M),
+    ("velocities/v-east-fps", FT_TO_M),
+    ("velocities/v-down-fps", FT_TO_M),
+    ("velocities/p-rad_sec", 1.0),
+    ("velocities/q-rad_sec", 1.0),
+    ("velocities/r-rad_sec", 1.0),
+    ("velocities/vt-fps", FT_TO_M),
+    ("velocities/mach", 1.0),
+    ("accelerations/Nz", 1.0),
+    ("aero/alpha-rad", 1.0),
+)
+
+
+def available_models(root_dir: str | None = None) -> list[str]:
+    """Aircraft models JSBSim can load from ``root_dir`` (default: the installed package data)."""
+    root = root_dir or jsbsim.get_default_root_dir()
+    folder = os.path.join(root, "aircraft")
+    return sorted(
+        d for d in os.listdir(folder) if os.path.isfile(os.path.join(folder, d, f"{d}.xml"))
+    )
+
+
+class Aircraft:
+    """A JSBSim ``FGFDMExec`` flown by normalised commands.
+
+    The FDM is built once; :meth:`reset` re-initialises it in place (rebuilding per episode is
+    what makes some peers slow).
+    """
+
+    def __init__(self, model: str = "f16", plane: frames.LocalTangentPlane | None = None,
+                 root_dir: str | None = None) -> None:
+        if model not in available_models(root_dir):
+            raise ValueError(f"unknown JSBSim aircraft model {model!r}; available: "
+                             f"{', '.join(available_models(root_dir))}")
+        self.model = model
+        self.plane = plane
+        self.fdm = jsbsim.FGFDMExec(root_dir)
+        self.fdm.set_debug_level(0)
+        if not self.fdm.load_model(model):
+            raise ValueError(f"JSBSim failed to load aircraft model {model!r}")
+        self.fdm.set_dt(1.0 / SIM_RATE_HZ)
+        pm = self.fdm.get_property_manager()
+        self._nodes = [pm.get_node(name, True) for name, _ in _READ]
+        self._scales = [scale for _, scale in _READ]
+        self._cmd_nodes = [pm.get_node(name, True) for name in (
+            "fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
+            "fcs/throttle-cmd-norm")]
+        self.command = Command()
+        self.state: AircraftState | None = None
+
+    def reset(self, ic: InitialConditions, trim: bool = True) -> AircraftState:
+        """Put the aircraft at ``ic``, engines running, gear up, trimmed for level flight."""
+        if self.plane is None:
+            self.plane = frames.LocalTangentPlane(math.radians(ic.lat_deg), math.radians(ic.lon_deg))
+        f = self.fdm
+        f["ic/lat-geod-deg"] = ic.lat_deg
+        f["ic/long-gc-deg"] = ic.lon_deg
+        f["ic/h-sl-ft"] = ic.altitude_m * M_TO_FT
+        f["ic/psi-true-deg"] = math.degrees(ic.heading_rad)
+        f["ic/vt-fps"] = ic.speed_mps * M_TO_FT
+        f["ic/phi-deg"] = 0.0
+        f["ic/gamma-deg"] = 0.0
+        f["ic/alpha-deg"] = 3.0
+        f["ic/beta-deg"] = 0.0
+        f["ic/p-rad_sec"] = f["ic/q-rad_sec"] = f["ic/r-rad_sec"] = 0.0
+        f.reset_to_initial_conditions(0)
+        f["propulsion/set-running"] = -1
+        f["gear/gear-cmd-norm"] = 0.0
+        f["gear/gear-pos-norm"] = 0.0
+        self.apply(Command())
+        if trim:
+            try:
+                f["simulation/do_simple_trim"] = 1
+            except RuntimeError:
+                pass  # No trim at this condition: start untrimmed with the IC alpha.
+        self.command = Command(throttle=float(f["fcs/throttle-cmd-norm"]))
+        self.apply(self.command)
+        return self.read_state()
+
+    def apply(self, command: Command) -> None:
+        """Write a command to the FCS. The caller validates (see :meth:`Command.from_axes`)."""
+        self.command = command
+        a, e, r, t = self._cmd_nodes
+        a.set_double_value(command.aileron)
+        e.set_double_value(-command.elevator)
+        r.set_double_value(-command.rudder)
+        t.set_double_value(command.throttle)
+
+    def advance(self, frames_: int = FRAMES_PER_STEP) -> None:
+        """Integrate ``frames_`` JSBSim frames with the current command."""
+        run = self.fdm.run
+        for _ in range(frames_):
+            run()
+
+    def read_state(self) -> AircraftState:
+        """Read the state once through cached property nodes, convert to SI/ENU."""
+        v = [n.get_double_value() * s for n, s in zip(self._nodes, self._scales)]
+        (t, lat, lon, h, phi, theta, psi, u, vv, w, vn, ve, vd, p, q, r, vt, mach, nz, alpha) = v
+        east, north, up = self.plane.geodetic_to_enu(lat, lon, h)
+        self.state = AircraftState(
+            time_s=t, lat_rad=lat, lon_rad=lon, east_m=east, north_m=north, up_m=up,
+            altitude_m=h, roll_rad=phi, pitch_rad=theta, heading_rad=frames.wrap_2pi(psi),
+            u_mps=u, v_mps=vv, w_mps=w, v_east_mps=ve, v_north_mps=vn, v_up_mps=-vd,
+            p_radps=p, q_radps=q, r_radps=r, airspeed_mps=vt, mach=mach, load_factor_g=nz,
+            alpha_rad=alpha,
+        )
+        return self.state
+
+    def step(self, command: Command, frames_: int = FRAMES_PER_STEP) -> AircraftState:
+        """Apply ``command``, integrate one agent step and return the new state."""
+        self.apply(command)
+        self.advance(frames_)
+        return self.read_state()

@@ -1,0 +1,53 @@
+"""ament_python package bvr_nodes (also pip-installable)."""
+
+import os
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "bvr_nodes"
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+NODES = ["simulator_node", "situation_node", "tactics_node", "actor_node", "recorder_node",
+         "teleop_node"]
+TOOLS = {
+    "bvr-train-actor": "bvr_nodes.training.train_actor:main",
+    "bvr-eval-actor": "bvr_nodes.training.evaluate:main",
+    "bvr-fly": "bvr_nodes.fly:main",
+}
+
+
+def _requirements() -> list[str]:
+    with open(os.path.join(HERE, "requirements.txt"), encoding="utf-8") as fh:
+        lines = [ln.split("#")[0].strip() for ln in fh]
+    return [ln for ln in lines if ln]
+
+
+def _existing(pattern: str) -> list[str]:
+    return sorted(p for p in glob(pattern, recursive=True) if os.path.isfile(p))
+
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "bench"]),
+    package_data={PACKAGE: ["models/**/*"]},
+    include_package_data=True,
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", _existing("config/*.yaml")),
+        (f"share/{PACKAGE}/models", _existing(f"{PACKAGE}/models/*")),
+    ],
+    install_requires=_requirements(),
+    zip_safe=False,
+    maintainer="bvr_nodes maintainers",
+    maintainer_email="maintainers@bvr-nodes.dev",
+    description="BVR 1v1 air engagement as a ROS 2 node graph (JSBSim, pgmpy, torch).",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [f"{n} = {PACKAGE}.nodes.{n}:main" for n in NODES]
+        + [f"{k} = {v}" for k, v in TOOLS.items()],
+    },
+)

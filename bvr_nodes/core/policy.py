@@ -1,0 +1,116 @@
+"""The PPO actor-critic (paper Table 2: 128 × 128, orthogonal init, gain 0.01 actor / 1 critic).
+
+The policy outputs a Gaussian over a normalised action ``a ∈ R^4``; :func:`to_command` clips it
+to [-1, 1] and maps the last component to throttle ∈ [0, 1]. The same mapping is used in
+training (:mod:`bvr_nodes.training.env`) and by the actor node.
+
+Saved actors are plain ``state_dict`` files (``torch.save``), loaded with ``weights_only=True``;
+a JSON metadata file with the same stem says how the model was made.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import torch
+from torch import nn
+from torch.distributions import Normal
+
+from bvr_nodes.core.aircraft import Command
+from bvr_nodes.core.observation import OBS_DIM
+
+ACT_DIM = 4
+
+
+def _layer(inp: int, out: int, gain: float) -> nn.Linear:
+    layer = nn.Linear(inp, out)
+    nn.init.orthogonal_(layer.weight, gain)
+    nn.init.zeros_(layer.bias)
+    return layer
+
+
+class ActorCritic(nn.Module):
+    """Separate actor and critic MLPs with tanh activations and a state-independent log-std."""
+
+    def __init__(self, obs_dim: int = OBS_DIM, act_dim: int = ACT_DIM, hidden: int = 128) -> None:
+        super().__init__()
+        g = float(np.sqrt(2.0))
+        self.critic = nn.Sequential(
+            _layer(obs_dim, hidden, g), nn.Tanh(), _layer(hidden, hidden, g), nn.Tanh(),
+            _layer(hidden, 1, 1.0))
+        self.actor_mean = nn.Sequential(
+            _layer(obs_dim, hidden, g), nn.Tanh(), _layer(hidden, hidden, g), nn.Tanh(),
+            _layer(hidden, act_dim, 0.01))
+        self.actor_logstd = nn.Parameter(torch.zeros(1, act_dim))
+
+    def value(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.critic(obs).squeeze(-1)
+
+    def action_and_value(self, obs: torch.Tensor, action: torch.Tensor | None = None):
+        """Sample (or score) an action: returns action, log-prob, entropy, value."""
+        mean = self.actor_mean(obs)
+        dist = Normal(mean, self.actor_logstd.expand_as(mean).exp())
+        if action is None:
+            action = dist.sample()
+        return action, dist.log_prob(action).sum(-1), dist.entropy().sum(-1), self.value(obs)
+
+    @torch.no_grad()
+    def act_deterministic(self, obs: np.ndarray) -> np.ndarray:
+        """Mean action for one observation (float32 array of :data:`OBS_DIM`)."""
+        return self.actor_mean(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+
+
+def to_command(action: np.ndarray) -> Command:
+    """Normalised policy action → :class:`Command` (clip to [-1, 1]; throttle = (a₃ + 1) / 2)."""
+    a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+    return Command(float(a[0]), float(a[1]), float(a[2]), float((a[3] + 1.0) / 2.0))
+
+
+class ModelLoadError(RuntimeError):
+    """An actor file is missing, corrupt or does not match the network."""
+
+
+def metadata_path(model_path: str | os.PathLike) -> str:
+    return os.path.splitext(os.fspath(model_path))[0] + ".json"
+
+
+def save_actor(model: ActorCritic, path: str | os.PathLike, metadata: dict) -> None:
+    """Save ``state_dict`` + metadata JSON (``hidden`` recorded so loading rebuilds the net)."""
+    torch.save(model.state_dict(), path)
+    meta = {"hidden": model.actor_mean[0].out_features, **metadata}
+    with open(metadata_path(path), "w", encoding="utf-8") as fh:
+        json.dump(meta, fh, indent=2, sort_keys=True)
+
+
+def load_actor(path: str | os.PathLike) -> ActorCritic:
+    """Load a saved actor with ``weights_only=True``; clear errors for every failure mode."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise ModelLoadError(f"actor model file not found: {path}")
+    hidden = 128
+    meta_file = metadata_path(path)
+    if os.path.isfile(meta_file):
+        try:
+            with open(meta_file, encoding="utf-8") as fh:
+                hidden = int(json.load(fh).get("hidden", 128))
+        except (ValueError, OSError) as exc:
+            raise ModelLoadError(f"actor metadata {meta_file} is unreadable: {exc}") from exc
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises several types for a damaged file
+        raise ModelLoadError(f"actor model {path} is corrupt or not a torch state_dict: {exc}") from exc
+    if not isinstance(state, dict):
+        raise ModelLoadError(f"actor model {path} holds a {type(state).__name__}, not a state_dict")
+    model = ActorCritic(hidden=hidden)
+    try:
+        model.load_state_dict(state)
+    except RuntimeError as exc:
+        raise ModelLoadError(f"actor model {path} does not match the {OBS_DIM}-input, "
+                             f"{hidden}x{hidden} actor-critic: {exc}") from exc
+    for name, tensor in state.items():
+        if not torch.isfinite(tensor).all():
+            raise ModelLoadError(f"actor model {path} has non-finite weights in {name}")
+    model.eval()
+    return model

@@ -1,0 +1,1 @@
+"""Offline training: Gymnasium env, PPO trainer, evaluation, expert dataset, BN fitting."""

@@ -1,0 +1,192 @@
+"""Gymnasium environment for the PHP-ROW heading/altitude/speed actor (paper section 3.3).
+
+## Description
+One JSBSim F-16 must fly a desired heading, altitude and speed. An agent step is 0.2 s
+(12 JSBSim frames at 60 Hz). With **PHP** (priority heading polling) the episode is polled every
+``poll_steps`` (250) steps: if the desired heading has been reached new random targets are drawn,
+otherwise the episode ends. **ROW** (random observation weight) ~ U[0, 1] is drawn once per
+episode, weights the roll reward and is observed.
+
+## Action space — ``Box([-1]*4, [1]*4)``, normalised
+| Num | Action | Min | Max | maps to |
+| --- | --- | --- | --- | --- |
+| 0 | aileron | -1 | 1 | roll right positive |
+| 1 | elevator | -1 | 1 | nose up positive |
+| 2 | rudder | -1 | 1 | yaw right positive |
+| 3 | throttle | -1 | 1 | throttle = (a + 1) / 2 ∈ [0, 1] |
+
+The [0, 1] throttle of the paper is reached through :func:`bvr_nodes.core.policy.to_command`,
+the same mapping the actor node uses; out-of-range actions are clipped.
+
+## Observation space
+The 13 variables of :mod:`bvr_nodes.core.observation` (its docstring has the table).
+
+## Rewards (per step)
+``R = R_ψ + R_H + R_V + R_φ`` with ``R_ψ = exp(-(Δψ/(π/36))²)``, ``R_H = exp(-(ΔH/15.24 m)²)``,
+``R_V = exp(-(ΔV/20 m/s)²)``, ``R_φ = ROW · exp(-(φ/0.3 rad)²)``; a crash adds ``-1``.
+
+## Termination (``terminated``) and truncation (``truncated``)
+| condition | kind |
+| --- | --- |
+| PHP poll with ``|Δψ| > heading_tolerance_rad`` | terminated (``php_miss``) |
+| altitude < 1000 m, > ceiling, ``|Nz|`` > 10 g, body rate > 10 rad/s, Mach > 2.5, non-finite | terminated, crash penalty |
+| airspeed < ``min_airspeed_mps`` | terminated, crash penalty |
+| ``max_steps`` (1000) reached | truncated |
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+from bvr_nodes.core.aircraft import Aircraft, AircraftState, InitialConditions
+from bvr_nodes.core.config import LimitsConfig
+from bvr_nodes.core.observation import OBS_DIM, heading_error_rad, observation
+from bvr_nodes.core.policy import ACT_DIM, to_command
+from bvr_nodes.core.world import limit_violation
+
+HEADING_SIGMA_RAD = math.pi / 36.0
+ALTITUDE_SIGMA_M = 15.24
+SPEED_SIGMA_MPS = 20.0
+ROLL_SIGMA_RAD = 0.3
+CRASH_PENALTY = -1.0
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Switches and ranges of the training task (the comparison models flip ``php``/``row_mode``).
+
+    | field | unit | meaning |
+    | --- | --- | --- |
+    | php | - | priority heading polling on/off |
+    | row_mode | - | ``random`` (U[0,1] per episode) or ``fixed`` (``row_value``) |
+    | row_value | - | the fixed ROW for ``row_mode='fixed'`` |
+    | poll_steps | steps | PHP polling period |
+    | max_steps | steps | truncation |
+    | heading_tolerance_rad | rad | "desired heading reached" at a poll |
+    | init_altitude_m, init_speed_mps | m, m/s | start ranges (uniform) |
+    | target_altitude_m | m | absolute range of altitude targets |
+    | target_altitude_step_m | m | max change of the altitude target per draw |
+    | target_speed_mps | m/s | range of speed targets |
+    | min_airspeed_mps | m/s | below this the aircraft has departed controlled flight |
+    """
+
+    php: bool = True
+    row_mode: str = "random"
+    row_value: float = 1.0
+    poll_steps: int = 250
+    max_steps: int = 1000
+    heading_tolerance_rad: float = math.radians(10.0)
+    init_altitude_m: tuple[float, float] = (3000.0, 10000.0)
+    init_speed_mps: tuple[float, float] = (200.0, 340.0)
+    target_altitude_m: tuple[float, float] = (2000.0, 11000.0)
+    target_altitude_step_m: float = 2000.0
+    target_speed_mps: tuple[float, float] = (180.0, 400.0)
+    min_airspeed_mps: float = 60.0
+    model: str = "f16"
+    limits: LimitsConfig = field(default_factory=lambda: LimitsConfig(
+        altitude_floor_m=1000.0, altitude_ceiling_m=20000.0, max_load_factor_g=10.0,
+        max_mach=2.5, max_rate_radps=10.0))
+
+    def __post_init__(self) -> None:
+        if self.row_mode not in ("random", "fixed"):
+            raise ValueError(f"row_mode must be 'random' or 'fixed', got {self.row_mode!r}")
+        if not 0.0 <= self.row_value <= 1.0:
+            raise ValueError(f"row_value must lie in [0, 1], got {self.row_value}")
+
+
+#: The four models of the paper's comparison.
+VARIANTS: dict[str, EnvConfig] = {
+    "php_row": EnvConfig(),
+    "ppo": EnvConfig(php=False, row_mode="fixed", row_value=1.0),
+    "full_roll": EnvConfig(row_mode="fixed", row_value=1.0),
+    "no_roll": EnvConfig(row_mode="fixed", row_value=0.0),
+}
+
+
+def step_reward(state: AircraftState, heading_rad: float, altitude_m: float, speed_mps: float,
+                row: float) -> float:
+    """R_ψ + R_H + R_V + R_φ (module docstring)."""
+    dpsi = heading_error_rad(heading_rad, state.heading_rad)
+    return (math.exp(-(dpsi / HEADING_SIGMA_RAD) ** 2)
+            + math.exp(-((altitude_m - state.altitude_m) / ALTITUDE_SIGMA_M) ** 2)
+            + math.exp(-((speed_mps - state.airspeed_mps) / SPEED_SIGMA_MPS) ** 2)
+            + row * math.exp(-(state.roll_rad / ROLL_SIGMA_RAD) ** 2))
+
+
+class HeadingEnv(gym.Env):
+    """See module docstring."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, config: EnvConfig | None = None) -> None:
+        self.config = config or EnvConfig()
+        self.aircraft = Aircraft(self.config.model)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
+        self.state: AircraftState | None = None
+        self.target = (0.0, 0.0, 0.0)
+        self.row = 0.0
+        self.steps = 0
+
+    # -- task -------------------------------------------------------------------------------
+    def _draw_target(self, altitude_m: float) -> tuple[float, float, float]:
+        c, rng = self.config, self.np_random
+        lo, hi = c.target_altitude_m
+        step = c.target_altitude_step_m
+        alt = float(np.clip(altitude_m + rng.uniform(-step, step), lo, hi))
+        return (float(rng.uniform(0.0, 2.0 * math.pi)), alt, float(rng.uniform(*c.target_speed_mps)))
+
+    def set_target(self, heading_rad: float, altitude_m: float, speed_mps: float) -> None:
+        """Override the current target (evaluation and experiments)."""
+        self.target = (heading_rad % (2.0 * math.pi), altitude_m, speed_mps)
+
+    def _obs(self) -> np.ndarray:
+        return observation(self.state, *self.target, self.row)
+
+    # -- gym API ----------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        c, rng = self.config, self.np_random
+        options = options or {}
+        ic = options.get("initial_conditions") or InitialConditions(
+            lat_deg=30.0, lon_deg=120.0, altitude_m=float(rng.uniform(*c.init_altitude_m)),
+            heading_rad=float(rng.uniform(0.0, 2.0 * math.pi)),
+            speed_mps=float(rng.uniform(*c.init_speed_mps)))
+        self.state = self.aircraft.reset(ic)
+        self.row = float(rng.uniform(0.0, 1.0)) if c.row_mode == "random" else c.row_value
+        if "row" in options:
+            self.row = float(options["row"])
+        self.target = options.get("target") or self._draw_target(self.state.altitude_m)
+        self.steps = 0
+        return self._obs(), {"row": self.row, "target": self.target}
+
+    def step(self, action):
+        c = self.config
+        self.state = self.aircraft.step(to_command(action))
+        self.steps += 1
+        reward = step_reward(self.state, *self.target, self.row)
+        info: dict = {}
+        terminated = False
+        reason = limit_violation(self.state, c.limits)
+        if reason is None and self.state.airspeed_mps < c.min_airspeed_mps:
+            reason = f"airspeed {self.state.airspeed_mps:.0f} m/s below {c.min_airspeed_mps:.0f} m/s"
+        if reason is not None:
+            reward += CRASH_PENALTY
+            terminated = True
+            info["crash"] = reason
+        elif c.php and self.steps % c.poll_steps == 0:
+            dpsi = heading_error_rad(self.target[0], self.state.heading_rad)
+            if abs(dpsi) <= c.heading_tolerance_rad:
+                info["php_hit"] = True
+                self.target = self._draw_target(self.state.altitude_m)
+            else:
+                terminated = True
+                info["php_miss"] = True
+        truncated = not terminated and self.steps >= c.max_steps
+        if not math.isfinite(reward):
+            reward = CRASH_PENALTY  # Never hand a NaN to the learner; the crash check ended it.
+        return self._obs(), float(reward), terminated, truncated, info

@@ -1,0 +1,289 @@
+"""PHP-ROW PPO trainer (paper Algorithm 1, Table 2), CleanRL-style: read it top to bottom.
+
+``Args`` holds every hyperparameter (Table 2 defaults); :func:`train` runs the loop with envs in
+subprocesses (or in-process with ``--vector sync``), TensorBoard + CSV logs, a tqdm bar with
+steps/s, periodic checkpoints and exact resume.
+
+Run layout: ``<out_dir>/<run_name>/`` holds ``config.json``, ``progress.csv``, ``tb/``,
+``checkpoint.pt`` (everything needed to resume) and ``actor.pt`` + ``actor.json`` (the
+deployable ``state_dict`` and its metadata).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import os
+import random
+import time
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+import torch
+from gymnasium.wrappers.vector import NormalizeReward, RecordEpisodeStatistics
+from torch import nn
+from torch.utils.tensorboard import SummaryWriter
+from tqdm import tqdm
+
+from bvr_nodes.core.policy import ActorCritic, save_actor
+from bvr_nodes.training.env import VARIANTS, HeadingEnv
+
+
+@dataclass
+class Args:
+    """Hyperparameters; defaults are the paper's Table 2 where it gives one."""
+
+    variant: str = "php_row"
+    """task variant: php_row | ppo | full_roll | no_roll (see training.env.VARIANTS)"""
+    total_timesteps: int = 5_000_000
+    """environment steps over all envs"""
+    seed: int = 1
+    num_envs: int = 2
+    """parallel environments (Table 2: env-num 2)"""
+    vector: str = "async"
+    """async: one subprocess per env; sync: all envs in this process"""
+    buffer_size: int = 5000
+    """steps per rollout over all envs (Table 2: buffer-size 5000)"""
+    minibatch_size: int = 2000
+    update_epochs: int = 4
+    learning_rate: float = 3e-4
+    anneal_lr: bool = True
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_coef: float = 0.2
+    ent_coef: float = 0.001
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    hidden: int = 128
+    normalize_reward: bool = True
+    out_dir: str = "runs"
+    run_name: str = ""
+    """default: <variant>__seed<seed>"""
+    checkpoint_every: int = 10
+    """updates between checkpoints"""
+    torch_threads: int = 1
+
+    def __post_init__(self) -> None:
+        if self.variant not in VARIANTS:
+            raise ValueError(f"--variant must be one of {sorted(VARIANTS)}, got {self.variant!r}")
+        if self.buffer_size % self.num_envs:
+            raise ValueError("--buffer-size must be a multiple of --num-envs")
+        if self.vector not in ("async", "sync"):
+            raise ValueError(f"--vector must be async or sync, got {self.vector!r}")
+        if not self.run_name:
+            self.run_name = f"{self.variant}__seed{self.seed}"
+
+    @property
+    def num_steps(self) -> int:
+        return self.buffer_size // self.num_envs
+
+    @property
+    def num_updates(self) -> int:
+        return max(1, self.total_timesteps // self.buffer_size)
+
+
+def _make_env(variant: str):
+    def thunk() -> gym.Env:
+        return HeadingEnv(VARIANTS[variant])
+    return thunk
+
+
+def make_envs(args: Args) -> gym.vector.VectorEnv:
+    fns = [_make_env(args.variant) for _ in range(args.num_envs)]
+    mode = gym.vector.AutoresetMode.SAME_STEP
+    if args.vector == "async":
+        envs = gym.vector.AsyncVectorEnv(fns, autoreset_mode=mode, context="forkserver")
+    else:
+        envs = gym.vector.SyncVectorEnv(fns, autoreset_mode=mode)
+    envs = RecordEpisodeStatistics(envs)
+    if args.normalize_reward:
+        envs = NormalizeReward(envs, gamma=args.gamma)
+    return envs
+
+
+def _final_info_counts(info: dict) -> dict[str, int]:
+    """Count PHP hits, PHP misses and crashes reported this step (live and finished envs)."""
+    out = {}
+    final = info.get("final_info") or {}
+    for key in ("php_hit", "php_miss", "crash"):
+        out[key] = sum(int(np.sum(d[f"_{key}"])) for d in (info, final) if key in d)
+    return out
+
+
+def train(args: Args) -> str:
+    """Run (or resume) training; returns the run directory."""
+    run_dir = os.path.join(args.out_dir, args.run_name)
+    os.makedirs(run_dir, exist_ok=True)
+    ckpt_path = os.path.join(run_dir, "checkpoint.pt")
+    with open(os.path.join(run_dir, "config.json"), "w", encoding="utf-8") as fh:
+        json.dump({"args": dataclasses.asdict(args),
+                   "env": dataclasses.asdict(VARIANTS[args.variant])}, fh, indent=2, default=str)
+
+    torch.set_num_threads(args.torch_threads)
+    random.seed(args.seed)
+    np.random.seed(args.seed)
+    torch.manual_seed(args.seed)
+
+    envs = make_envs(args)
+    agent = ActorCritic(hidden=args.hidden)
+    optimizer = torch.optim.Adam(agent.parameters(), lr=args.learning_rate, eps=1e-5)
+
+    start_update, global_step, wall_before = 1, 0, 0.0
+    if os.path.isfile(ckpt_path):
+        ckpt = torch.load(ckpt_path, map_location="cpu", weights_only=False)
+        agent.load_state_dict(ckpt["model"])
+        optimizer.load_state_dict(ckpt["optimizer"])
+        start_update, global_step = ckpt["update"] + 1, ckpt["global_step"]
+        wall_before = ckpt["wall_s"]
+        if args.normalize_reward and "return_rms" in ckpt:
+            envs.return_rms = ckpt["return_rms"]
+        torch.set_rng_state(ckpt["torch_rng"])
+        np.random.set_state(ckpt["numpy_rng"])
+        print(f"resumed {run_dir} at update {start_update}, step {global_step}")
+
+    n, e = args.num_steps, args.num_envs
+    obs_buf = torch.zeros((n, e, envs.single_observation_space.shape[0]))
+    act_buf = torch.zeros((n, e, envs.single_action_space.shape[0]))
+    logp_buf = torch.zeros((n, e))
+    rew_buf = torch.zeros((n, e))
+    done_buf = torch.zeros((n, e))
+    val_buf = torch.zeros((n, e))
+
+    csv_path = os.path.join(run_dir, "progress.csv")
+    new_csv = not os.path.isfile(csv_path)
+    csv_fh = open(csv_path, "a", newline="", encoding="utf-8")
+    fields = ["update", "global_step", "wall_s", "sps", "lr", "episodes", "ep_return",
+              "ep_length", "php_hits_per_episode", "crash_rate", "php_miss_rate", "pg_loss",
+              "v_loss", "entropy", "approx_kl", "clipfrac"]
+    csv_w = csv.DictWriter(csv_fh, fieldnames=fields)
+    if new_csv:
+        csv_w.writeheader()
+    writer = SummaryWriter(os.path.join(run_dir, "tb"))
+
+    next_obs, _ = envs.reset(seed=args.seed + 1000 * start_update)
+    next_obs = torch.as_tensor(next_obs, dtype=torch.float32)
+    next_done = torch.zeros(e)
+    t0 = time.time()
+    bar = tqdm(total=args.num_updates * args.buffer_size, initial=global_step, unit="step",
+               desc=args.run_name, mininterval=5.0, smoothing=0.05)
+    for update in range(start_update, args.num_updates + 1):
+        frac = 1.0 - (update - 1.0) / args.num_updates
+        lr = frac * args.learning_rate if args.anneal_lr else args.learning_rate
+        optimizer.param_groups[0]["lr"] = lr
+        ep_returns, ep_lengths = [], []
+        counts = {"php_hit": 0, "php_miss": 0, "crash": 0}
+
+        for step in range(n):
+            global_step += e
+            obs_buf[step] = next_obs
+            done_buf[step] = next_done
+            with torch.no_grad():
+                action, logp, _, value = agent.action_and_value(next_obs)
+            val_buf[step] = value
+            act_buf[step] = action
+            logp_buf[step] = logp
+            obs, reward, term, trunc, info = envs.step(action.numpy())
+            reward = torch.as_tensor(reward, dtype=torch.float32)
+            # Truncated episodes are cut, not ended: bootstrap from the final observation.
+            if np.any(trunc):
+                final_obs = np.stack([info["final_obs"][i] if trunc[i] else obs[i]
+                                      for i in range(e)]).astype(np.float32)
+                with torch.no_grad():
+                    v_final = agent.value(torch.as_tensor(final_obs))
+                reward = reward + args.gamma * v_final * torch.as_tensor(trunc, dtype=torch.float32)
+            rew_buf[step] = reward
+            next_obs = torch.as_tensor(obs, dtype=torch.float32)
+            next_done = torch.as_tensor(np.logical_or(term, trunc), dtype=torch.float32)
+            for k, v in _final_info_counts(info).items():
+                counts[k] += v
+            if "episode" in info:
+                mask = info["_episode"]
+                ep_returns += list(info["episode"]["r"][mask])
+                ep_lengths += list(info["episode"]["l"][mask])
+
+        with torch.no_grad():
+            next_value = agent.value(next_obs)
+            adv = torch.zeros_like(rew_buf)
+            last = torch.zeros(e)
+            for t in reversed(range(n)):
+                not_done = 1.0 - (next_done if t == n - 1 else done_buf[t + 1])
+                nv = next_value if t == n - 1 else val_buf[t + 1]
+                delta = rew_buf[t] + args.gamma * nv * not_done - val_buf[t]
+                last = delta + args.gamma * args.gae_lambda * not_done * last
+                adv[t] = last
+            ret = adv + val_buf
+
+        b_obs = obs_buf.reshape(-1, obs_buf.shape[-1])
+        b_act = act_buf.reshape(-1, act_buf.shape[-1])
+        b_logp, b_adv, b_ret = logp_buf.reshape(-1), adv.reshape(-1), ret.reshape(-1)
+        clipfracs, approx_kl = [], torch.tensor(0.0)
+        for _epoch in range(args.update_epochs):
+            perm = torch.randperm(args.buffer_size)
+            for start in range(0, args.buffer_size, args.minibatch_size):
+                mb = perm[start:start + args.minibatch_size]
+                _, new_logp, entropy, new_v = agent.action_and_value(b_obs[mb], b_act[mb])
+                log_ratio = new_logp - b_logp[mb]
+                ratio = log_ratio.exp()
+                with torch.no_grad():
+                    approx_kl = ((ratio - 1) - log_ratio).mean()
+                    clipfracs.append(((ratio - 1.0).abs() > args.clip_coef).float().mean().item())
+                mb_adv = b_adv[mb]
+                mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
+                pg_loss = torch.max(-mb_adv * ratio,
+                                    -mb_adv * ratio.clamp(1 - args.clip_coef, 1 + args.clip_coef)).mean()
+                v_loss = 0.5 * ((new_v - b_ret[mb]) ** 2).mean()
+                ent = entropy.mean()
+                loss = pg_loss - args.ent_coef * ent + args.vf_coef * v_loss
+                optimizer.zero_grad()
+                loss.backward()
+                nn.utils.clip_grad_norm_(agent.parameters(), args.max_grad_norm)
+                optimizer.step()
+
+        wall = wall_before + time.time() - t0
+        bar.update(args.buffer_size)
+        n_eps = len(ep_returns)
+        row = {
+            "update": update, "global_step": global_step, "wall_s": round(wall, 1),
+            "sps": round(bar.format_dict["rate"] or 0.0, 1), "lr": lr, "episodes": n_eps,
+            "ep_return": float(np.mean(ep_returns)) if n_eps else float("nan"),
+            "ep_length": float(np.mean(ep_lengths)) if n_eps else float("nan"),
+            "php_hits_per_episode": counts["php_hit"] / max(n_eps, 1),
+            "crash_rate": counts["crash"] / max(n_eps, 1),
+            "php_miss_rate": counts["php_miss"] / max(n_eps, 1),
+            "pg_loss": pg_loss.item(), "v_loss": v_loss.item(), "entropy": ent.item(),
+            "approx_kl": approx_kl.item(), "clipfrac": float(np.mean(clipfracs)),
+        }
+        csv_w.writerow(row)
+        csv_fh.flush()
+        for k in ("ep_return", "ep_length", "php_hits_per_episode", "crash_rate", "php_miss_rate",
+                  "sps", "lr"):
+            writer.add_scalar(f"charts/{k}", row[k], global_step)
+        for k in ("pg_loss", "v_loss", "entropy", "approx_kl", "clipfrac"):
+            writer.add_scalar(f"losses/{k}", row[k], global_step)
+        bar.set_postfix(ret=f"{row['ep_return']:.0f}", len=f"{row['ep_length']:.0f}",
+                        crash=f"{row['crash_rate']:.2f}")
+
+        if update % args.checkpoint_every == 0 or update == args.num_updates:
+            _checkpoint(ckpt_path, agent, optimizer, update, global_step, wall, envs, args)
+            save_actor(agent, os.path.join(run_dir, "actor.pt"), {
+                "variant": args.variant, "env": dataclasses.asdict(VARIANTS[args.variant]),
+                "global_step": global_step, "wall_s": round(wall, 1), "seed": args.seed,
+                "args": dataclasses.asdict(args)})
+    bar.close()
+    csv_fh.close()
+    writer.close()
+    envs.close()
+    return run_dir
+
+
+def _checkpoint(path, agent, optimizer, update, global_step, wall, envs, args) -> None:
+    state = {"model": agent.state_dict(), "optimizer": optimizer.state_dict(), "update": update,
+             "global_step": global_step, "wall_s": wall, "torch_rng": torch.get_rng_state(),
+             "numpy_rng": np.random.get_state(), "args": dataclasses.asdict(args)}
+    if args.normalize_reward:
+        state["return_rms"] = envs.return_rms
+    tmp = path + ".tmp"
+    torch.save(state, tmp)
+    os.replace(tmp, path)  # Atomic: a kill mid-save never leaves a broken checkpoint.

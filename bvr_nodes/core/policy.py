@@ -19,7 +19,7 @@ from torch import nn
 from torch.distributions import Normal
 
 from bvr_nodes.core.aircraft import Command
-from bvr_nodes.core.observation import OBS_DIM
+from bvr_nodes.core.observation import OBS_DIM, observation
 
 ACT_DIM = 4
 
@@ -114,3 +114,26 @@ def load_actor(path: str | os.PathLike) -> ActorCritic:
             raise ModelLoadError(f"actor model {path} has non-finite weights in {name}")
     model.eval()
     return model
+
+
+class ActorController:
+    """The trained actor as a controller: state + setpoint → :class:`Command` (deterministic).
+
+    This is what the actor node and the evaluation call; it builds the observation with
+    :func:`bvr_nodes.core.observation.observation`, the function training used.
+    """
+
+    def __init__(self, model: ActorCritic) -> None:
+        self.model = model
+
+    @classmethod
+    def from_file(cls, path: str | os.PathLike) -> ActorController:
+        return cls(load_actor(path))
+
+    def reset(self) -> None:
+        """Stateless; present so every controller has the same interface."""
+
+    def act(self, state, heading_rad: float, altitude_m: float, speed_mps: float,
+            row: float = 0.5) -> Command:
+        obs = observation(state, heading_rad, altitude_m, speed_mps, row)
+        return to_command(self.model.act_deterministic(obs))

@@ -1,0 +1,254 @@
+"""``bvr-eval-actor``: seeded evaluation of actors and the PID baseline.
+
+Metrics (all over the same fixed, seeded case set; a case = initial condition + one target):
+
+| metric | definition |
+| --- | --- |
+| success | no crash and ``|Δψ| ≤ 10°`` at the end of the 250-step PHP window |
+| crash | any limit of :class:`~bvr_nodes.training.env.EnvConfig` violated in the window |
+| settle steps | first step after which ``|Δψ(t)| / |Δψ(0)| ≤ 0.1`` holds to the end (Fig. 11) |
+| settle 90° | mean settle steps over the cases with ``80° ≤ |Δψ(0)| ≤ 100°`` |
+| altitude / speed error | mean ``|ΔH|``, ``|ΔV|`` over the last 50 steps of the window |
+| rolls in level flight | Table 4 col. 1: after the turn settles (``|Δψ| < 5°``), count the excursions of ``|φ|`` above 30° (a roll the task did not ask for), per case |
+| roll in high-curvature turns | Table 4 col. 2: mean ``|φ|`` (rad) while ``|Δψ| > 30°`` in cases with ``|Δψ(0)| > 90°`` |
+
+Experiment 1 (paper 5.2): four waypoints 2/4/6/8 km north of the start on a line, switched every
+400 steps, 3000 steps at 20,000 ft and 300 m/s, start heading east. Pursuit (Fig. 10): a PID-flown
+target flies a triangle; the actor steers at the bearing to it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from bvr_nodes.core import frames
+from bvr_nodes.core.aircraft import Aircraft, AircraftState, InitialConditions
+from bvr_nodes.core.observation import heading_error_rad
+from bvr_nodes.core.pid import PidAutopilot
+from bvr_nodes.core.policy import ActorController
+from bvr_nodes.core.world import limit_violation
+from bvr_nodes.training.env import EnvConfig
+
+WINDOW_STEPS = 250
+SUCCESS_TOL_RAD = math.radians(10.0)
+LIMITS = EnvConfig().limits
+MIN_AIRSPEED_MPS = EnvConfig().min_airspeed_mps
+
+
+@dataclass(frozen=True)
+class Case:
+    """One evaluation case: start state and a target."""
+
+    ic: InitialConditions
+    heading_rad: float
+    altitude_m: float
+    speed_mps: float
+    row: float
+
+
+def make_cases(n: int = 200, seed: int = 2025) -> list[Case]:
+    """The fixed case set: headings changes spread uniformly over ±180°."""
+    rng = np.random.default_rng(seed)
+    cases = []
+    for i in range(n):
+        h0 = float(rng.uniform(0, 2 * math.pi))
+        alt0 = float(rng.uniform(3000, 10000))
+        dpsi = -math.pi + (i + 0.5) * 2 * math.pi / n  # even coverage, including ±90° and ±180°
+        cases.append(Case(
+            InitialConditions(30.0, 120.0, alt0, h0, float(rng.uniform(200, 340))),
+            (h0 + dpsi) % (2 * math.pi),
+            float(np.clip(alt0 + rng.uniform(-1500, 1500), 2000, 11000)),
+            float(rng.uniform(200, 380)),
+            float(rng.uniform(0, 1))))
+    return cases
+
+
+def _crashed(s: AircraftState) -> str | None:
+    reason = limit_violation(s, LIMITS)
+    if reason is None and s.airspeed_mps < MIN_AIRSPEED_MPS:
+        reason = "airspeed below minimum"
+    return reason
+
+
+def run_case(controller, aircraft: Aircraft, case: Case) -> dict:
+    """Fly one case for a PHP window; return the trace-derived figures."""
+    s = aircraft.reset(case.ic)
+    controller.reset()
+    err0 = abs(heading_error_rad(case.heading_rad, s.heading_rad))
+    errs, rolls, dh, dv = [], [], [], []
+    crash = None
+    for _ in range(WINDOW_STEPS):
+        s = aircraft.step(controller.act(s, case.heading_rad, case.altitude_m, case.speed_mps,
+                                         case.row))
+        crash = _crashed(s)
+        if crash:
+            break
+        errs.append(abs(heading_error_rad(case.heading_rad, s.heading_rad)))
+        rolls.append(abs(s.roll_rad))
+        dh.append(abs(case.altitude_m - s.altitude_m))
+        dv.append(abs(case.speed_mps - s.airspeed_mps))
+    out = {"err0_rad": err0, "crash": crash is not None, "crash_reason": crash}
+    if crash:
+        out.update(success=False, settle=None, rolls_level=0, roll_turn=[])
+        return out
+    e = np.array(errs)
+    norm = e / max(err0, 1e-6)
+    above = np.nonzero(norm > 0.1)[0]
+    settle = int(above[-1] + 1) if len(above) else 0
+    out["settle"] = settle if settle < len(e) else None
+    out["success"] = bool(e[-1] <= SUCCESS_TOL_RAD)
+    out["altitude_error_m"] = float(np.mean(dh[-50:]))
+    out["speed_error_mps"] = float(np.mean(dv[-50:]))
+    level = np.nonzero(e < math.radians(5.0))[0]
+    r = np.array(rolls)
+    out["rolls_level"] = 0
+    if len(level):
+        seg = r[level[0]:] > math.radians(30.0)
+        out["rolls_level"] = int(np.sum(seg[1:] & ~seg[:-1]) + seg[0])
+    out["roll_turn"] = list(r[e > math.radians(30.0)]) if err0 > math.pi / 2 else []
+    return out
+
+
+def evaluate(controller, cases: list[Case]) -> dict:
+    aircraft = Aircraft()
+    res = [run_case(controller, aircraft, c) for c in cases]
+    settle90 = [r["settle"] for r in res if math.radians(80) <= r["err0_rad"] <= math.radians(100)
+                and r["settle"] is not None]
+    ok = [r for r in res if not r["crash"]]
+    roll_turn = [x for r in res for x in r["roll_turn"]]
+    return {
+        "cases": len(res),
+        "success_rate": float(np.mean([r["success"] for r in res])),
+        "crash_rate": float(np.mean([r["crash"] for r in res])),
+        "settle_steps_mean": float(np.mean([r["settle"] for r in ok if r["settle"] is not None]))
+        if ok else None,
+        "settle_90deg_steps": float(np.mean(settle90)) if settle90 else None,
+        "altitude_error_m": float(np.mean([r["altitude_error_m"] for r in ok])) if ok else None,
+        "speed_error_mps": float(np.mean([r["speed_error_mps"] for r in ok])) if ok else None,
+        "rolls_level_flight": float(np.mean([r["rolls_level"] for r in res])),
+        "roll_high_curvature_rad": float(np.mean(roll_turn)) if roll_turn else None,
+        "crash_reasons": sorted({r["crash_reason"] for r in res if r["crash_reason"]}),
+    }
+
+
+def experiment1(controller, row: float = 0.5) -> dict:
+    """Waypoints 2/4/6/8 km north, 400-step switches, 3000 steps; returns the track."""
+    ac = Aircraft()
+    s = ac.reset(InitialConditions(30.0, 120.0, 20000 * frames.FT_TO_M, math.pi / 2, 300.0))
+    controller.reset()
+    wps = [(0.0, 2000.0 * k) for k in (1, 2, 3, 4)]
+    track, min_dist = [], [math.inf] * 4
+    for t in range(3000):
+        k = min(t // 400, 3)
+        de, dn = wps[k][0] - s.east_m, wps[k][1] - s.north_m
+        min_dist[k] = min(min_dist[k], math.hypot(de, dn))
+        s = ac.step(controller.act(s, frames.bearing_of_enu_vector(de, dn),
+                         20000 * frames.FT_TO_M, 300.0, row))
+        track.append((s.east_m, s.north_m, s.altitude_m, s.roll_rad, s.airspeed_mps))
+        if _crashed(s):
+            break
+    return {"track": track, "waypoints": wps, "min_distance_m": min_dist,
+            "crashed": bool(_crashed(s)), "steps": len(track)}
+
+
+def pursuit(controller, row: float = 0.5, steps: int = 1500) -> dict:
+    """The actor chases a PID-flown target flying a triangle (legs of 300 steps)."""
+    plane = frames.LocalTangentPlane(math.radians(30.0), math.radians(120.0))
+    chaser, target = Aircraft(plane=plane), Aircraft(plane=plane)
+    tpid = PidAutopilot()
+    alt = 6000.0
+    s = chaser.reset(InitialConditions(30.0, 120.0, alt, 0.0, 300.0))
+    lat_t = 30.0 + 8000.0 / 111_000.0
+    st = target.reset(InitialConditions(lat_t, 120.0, alt, math.pi / 2, 250.0))
+    controller.reset()
+    track_c, track_t, dist = [], [], []
+    for t in range(steps):
+        leg_heading = (math.pi / 2 + (t // 300) * 2 * math.pi / 3) % (2 * math.pi)
+        st = target.step(tpid.act(st, leg_heading, alt, 250.0))
+        de, dn = st.east_m - s.east_m, st.north_m - s.north_m
+        s = chaser.step(controller.act(s, frames.bearing_of_enu_vector(de, dn), st.altitude_m,
+                             300.0, row))
+        track_c.append((s.east_m, s.north_m))
+        track_t.append((st.east_m, st.north_m))
+        dist.append(math.hypot(de, dn))
+        if _crashed(s):
+            break
+    return {"chaser": track_c, "target": track_t, "distance_m": dist,
+            "mean_distance_m": float(np.mean(dist)), "final_distance_m": dist[-1]}
+
+
+def plot(name: str, exp1: dict, pe: dict, out_dir: str) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
+    tr = np.array(exp1["track"])
+    ax[0].plot(tr[:, 0] / 1000, tr[:, 1] / 1000, lw=1, label="track")
+    w = np.array(exp1["waypoints"])
+    ax[0].scatter(w[:, 0] / 1000, w[:, 1] / 1000, c="r", marker="x", label="waypoints")
+    ax[0].set(xlabel="east (km)", ylabel="north (km)", title=f"{name}: experiment 1")
+    ax[0].axis("equal")
+    ax[0].legend()
+    ax[1].plot(np.arange(len(tr)) * 0.2, np.degrees(tr[:, 3]), lw=0.8)
+    ax[1].set(xlabel="time (s)", ylabel="roll (deg)", title="roll angle")
+    fig.tight_layout()
+    p = os.path.join(out_dir, f"{name}_experiment1.png")
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    paths.append(p)
+    fig, ax = plt.subplots(figsize=(6, 5))
+    c, t = np.array(pe["chaser"]), np.array(pe["target"])
+    ax.plot(t[:, 0] / 1000, t[:, 1] / 1000, "r", lw=1, label="target (PID, triangle)")
+    ax.plot(c[:, 0] / 1000, c[:, 1] / 1000, "b", lw=1, label=f"{name}")
+    ax.set(xlabel="east (km)", ylabel="north (km)", title=f"pursuit, mean range "
+           f"{pe['mean_distance_m'] / 1000:.1f} km")
+    ax.axis("equal")
+    ax.legend()
+    p = os.path.join(out_dir, f"{name}_pursuit.png")
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    paths.append(p)
+    return paths
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="bvr-eval-actor", description=__doc__.split("\n")[0])
+    parser.add_argument("models", nargs="*", help="actor .pt files (name = file stem); 'pid' for "
+                        "the baseline")
+    parser.add_argument("--cases", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=2025)
+    parser.add_argument("--out", default="out/eval")
+    parser.add_argument("--row", type=float, default=0.5, help="ROW given to ROW-observing actors")
+    args = parser.parse_args(argv)
+    os.makedirs(args.out, exist_ok=True)
+    cases = make_cases(args.cases, args.seed)
+    results = {}
+    for m in args.models or ["pid"]:
+        name = "pid" if m == "pid" else os.path.basename(os.path.dirname(m)) \
+            if os.path.basename(m) == "actor.pt" else os.path.splitext(os.path.basename(m))[0]
+        ctrl = PidAutopilot() if m == "pid" else ActorController.from_file(m)
+        r = evaluate(ctrl, cases)
+        e1, pe = experiment1(ctrl, args.row), pursuit(ctrl, args.row)
+        r["experiment1_min_distance_m"] = e1["min_distance_m"]
+        r["experiment1_crashed"] = e1["crashed"]
+        r["pursuit_mean_distance_m"] = pe["mean_distance_m"]
+        r["plots"] = plot(name, e1, pe, args.out)
+        results[name] = r
+        print(json.dumps({name: {k: v for k, v in r.items() if k != "plots"}}, indent=1))
+    with open(os.path.join(args.out, "evaluation.json"), "w", encoding="utf-8") as fh:
+        json.dump(results, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

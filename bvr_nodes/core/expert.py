@@ -1,0 +1,110 @@
+"""Expert BVR rule policy: Situation → one of the six maneuvers.
+
+It labels the expert dataset the Bayesian network learns from, and it flies the opponent. The
+rules read the situation through the *fuzzy hard states* (:mod:`bvr_nodes.core.fuzzy`), i.e.
+their thresholds are the membership crossover points: 40 km of range, 1000 m of height. So the
+policy is a function of the network's nine parent variables and the head-to-head network can
+represent it exactly — what the network cannot see (missiles left, time) the rules do not use.
+
+First matching rule wins:
+
+| # | condition | maneuver |
+| --- | --- | --- |
+| 1 | W = Y | tail_escape |
+| 2 | F = N | directional_attack |
+| 3 | G = Y | offset_guidance |
+| 4 | L = Y | weapon_launch |
+| 5 | S = Y and (S_D = L or S_H = P) | climbing_expansion |
+| 6 | S = Y | s_maneuver (about T_az) |
+| 7 | otherwise (no track) | s_maneuver (about P_az) |
+
+Why, rule by rule:
+
+1. An opponent seeker is on us: turn cold and outrun it before anything else.
+2. Outside the operational area: head back for the penetration point.
+3. Own missile needs midcourse support: crank 30° to keep target and missile in the radar.
+4. Track inside the launch envelope with a missile left: hold and fire.
+5. Far track, or a target ≥ 1000 m above: close while climbing, which extends the
+   missile's envelope ("climb and close on a track").
+6. Near track, same height or below, but no shot (out of missiles, or a poor aspect):
+   weave about T_az, closing while denying the opponent a stable shot.
+7. No track: search; the S pattern about P_az sweeps a wider radar sector while it advances
+   to the penetration point (so at the start of an engagement it heads for the point).
+
+S_A and S_V are left out on purpose: the relative heading alone does not say who is behind
+whom, and a speed difference changes no choice among these six maneuvers. They stay in the
+network as evidence (the paper's topology), where the fit learns that they do not matter.
+An unknown S_D with a track counts as far (rule 5): a missing range must not look like a shot.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from bvr_nodes.core import fuzzy
+from bvr_nodes.core.maneuvers import Maneuver
+from bvr_nodes.core.situation import Situation
+
+#: Rule table as (rule number, maneuver, reason), for logging and the dataset's provenance.
+RULES: tuple[tuple[int, Maneuver, str], ...] = (
+    (1, Maneuver.TAIL_ESCAPE, "missile warning"),
+    (2, Maneuver.DIRECTIONAL_ATTACK, "outside the operational area"),
+    (3, Maneuver.OFFSET_GUIDANCE, "own missile needs datalink support"),
+    (4, Maneuver.WEAPON_LAUNCH, "inside the launch envelope"),
+    (5, Maneuver.CLIMBING_EXPANSION, "far track or target above: climb and close"),
+    (6, Maneuver.S_MANEUVER, "near track, no shot: weave toward the target"),
+    (7, Maneuver.S_MANEUVER, "no track: search toward the penetration point"),
+)
+
+
+def rule_from_states(states: Mapping[str, str | None]) -> int:
+    """Number of the first rule (module table) that matches the hard ``states``."""
+    if states.get("W") == fuzzy.YES:
+        return 1
+    if states.get("F") == fuzzy.NO:
+        return 2
+    if states.get("G") == fuzzy.YES:
+        return 3
+    if states.get("L") == fuzzy.YES:
+        return 4
+    if states.get("S") == fuzzy.YES:
+        if states.get("S_D") != "S" or states.get("S_H") == "P":
+            return 5
+        return 6
+    return 7
+
+
+def maneuver_from_states(states: Mapping[str, str | None]) -> Maneuver:
+    """The expert's maneuver for hard ``states`` (network variable → state, ``None`` unknown)."""
+    return RULES[rule_from_states(states) - 1][1]
+
+
+def choose(situation: Situation) -> Maneuver:
+    """The expert's maneuver for ``situation``."""
+    return maneuver_from_states(fuzzy.hard_states(situation))
+
+
+def synthetic_situation(rng: np.random.Generator) -> Situation:
+    """A random situation covering every rule, for tests and benchmarks (not the real dataset).
+
+    Scores are drawn uniformly over their useful span (each covers every fuzzy set); a third of
+    the draws have no radar track (scores NaN, no launch cue, as the sensors would report).
+    """
+    track = bool(rng.random() < 2.0 / 3.0)
+    nan = math.nan
+    s_a = float(rng.uniform(-1.0, 1.0)) if track else nan
+    s_h = float(rng.uniform(-0.35, 0.35)) if track else nan
+    s_v = float(rng.uniform(-0.35, 0.35)) if track else nan
+    s_d = float(rng.uniform(0.05, 1.0)) if track else nan
+    return Situation(
+        delta_d_m=s_d * 100_000.0, delta_h_m=s_h * 10_000.0, s_d=s_d, s_h=s_h, s_v=s_v, s_a=s_a,
+        w_missile_warning=bool(rng.random() < 0.2),
+        s_radar_track=track,
+        g_datalink_guidance=bool(rng.random() < (0.2 if track else 0.05)),
+        f_inside_area=bool(rng.random() < 0.9),
+        l_launch_cue=bool(track and rng.random() < 0.25),
+        delta_phi_rad=s_a * math.pi,
+    )

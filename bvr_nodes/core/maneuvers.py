@@ -1,0 +1,252 @@
+"""The six tactical maneuvers of the paper's Table 1 → heading / altitude / speed setpoints.
+
+Each maneuver turns the current :class:`~bvr_nodes.core.situation.Situation` into a
+:class:`Setpoint` for the PHP-ROW actor: a compass heading, an altitude, an airspeed, the roll
+weight ROW the actor observes (1 = stability, roll strongly penalised; 0 = agility, roll
+freely) and the fire flag. Every setpoint is finite: missing information falls back as listed.
+
+| maneuver | heading (compass) | altitude | speed | ROW | fire | fallback (unknown → next) |
+| --- | --- | --- | --- | --- | --- | --- |
+| directional_attack | P_az | 6000 m | 280 m/s | 0.8 | no | P_az → own heading |
+| climbing_expansion | T_az | 8000 m | 280 m/s | 0.5 | no | T_az → P_az → own heading |
+| tail_escape | M_az + π | 6000 m | 300 m/s | 0.0 | no | M_az + π → T_az + π → own |
+| offset_guidance | G_az + π/6 | 6000 m | 280 m/s | 0.8 | no | G_az + π/6 → T_az + π/6 → own |
+| s_maneuver | C_az = base ± A | 6000 m | 280 m/s | 0.3 | no | base: T_az → P_az → own |
+| weapon_launch | hold own | hold own | hold own | 1.0 | L and not G | directional-attack values |
+
+(Altitudes, speeds and ROW are the :class:`ManeuverConfig` defaults.) P_az is undefined within
+``arrival_radius_m`` of the penetration point; the weapon launch holds the situation's own
+heading, altitude and speed (ground speed: there is no wind) and falls back only if they are NaN.
+
+P_az: compass bearing from own position to the penetration point; T_az: to the radar track;
+M_az: to the warned missile; G_az: to own missile under datalink support (all from the
+situation). The S pattern is a square wave in sim time: C_az = base + A for
+``t mod T < T/2``, base − A otherwise, so a weave is reproducible in lockstep and needs no
+state. The fire flag of the weapon launch also needs "not G": the launch cue stays up after a
+launch, so holding the maneuver would otherwise ripple-fire every missile on consecutive steps;
+with one missile under support the next shot waits until its seeker goes active.
+
+ROW per maneuver follows the paper's maneuverability remarks (section 2.3.1): low requirement →
+stability (directional attack, offset guidance, weapon launch), moderate → 0.5 (climbing
+expansion), high → agility (tail escape), situation-dependent large turns → 0.3 (S maneuver).
+
+Deviations from Table 1 (all configurable; the paper's exact values are one YAML away):
+
+- Altitudes "2000/4000 km" (text) / "2000/4000 (m)" (table): read as metres, and as the
+  *difference* between cruise and climb kept at 2000 m, but the base lifted to 6000 m
+  (20 000 ft): at 2000 m an F-16 flies only 1000 m above the paper's own 1 km crash floor and
+  an AIM-120-class missile loses much of its range in dense air. Defaults: cruise 6000 m,
+  climb 8000 m (inside the actor's training range 2000–11 000 m).
+- Speed "0.59 m/s" (text) / "0.59 (M)" (table): read as Mach per the table header; Mach 0.59 is
+  a subsonic-drone cruise (≈ 187 m/s at 6000 m), slow for an F-16 BVR shooter whose missile
+  inherits its speed, so the default cruise is 280 m/s (≈ Mach 0.88 at 6000 m) and the tail
+  escape runs at 300 m/s to drain the missile's energy (the table uses one speed for all).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import typing
+from dataclasses import dataclass, field, fields
+
+from bvr_nodes.core.config import from_dict
+from bvr_nodes.core.frames import bearing_of_enu_vector, wrap_2pi
+from bvr_nodes.core.situation import Situation
+
+
+class Maneuver(enum.StrEnum):
+    """The six maneuvers of Table 1, in the network's state order."""
+
+    DIRECTIONAL_ATTACK = "directional_attack"
+    CLIMBING_EXPANSION = "climbing_expansion"
+    TAIL_ESCAPE = "tail_escape"
+    OFFSET_GUIDANCE = "offset_guidance"
+    S_MANEUVER = "s_maneuver"
+    WEAPON_LAUNCH = "weapon_launch"
+
+
+MANEUVERS: tuple[Maneuver, ...] = tuple(Maneuver)
+MANEUVER_NAMES: tuple[str, ...] = tuple(m.value for m in Maneuver)
+
+
+def _rng(lo: float, hi: float) -> dict[str, float]:
+    return {"lo": lo, "hi": hi}
+
+
+@dataclass(frozen=True)
+class FlightSpec:
+    """Altitude, speed and ROW of one flying maneuver. No defaults here on purpose: the one
+    default of each key lives in :class:`ManeuverConfig`, and a partial YAML entry is an error
+    rather than a silent mix of two defaults.
+
+    | key | unit | range | meaning |
+    | --- | --- | --- | --- |
+    | altitude_m | m | 500–20 000 | desired altitude above MSL |
+    | speed_mps | m/s | 80–700 | desired true airspeed |
+    | row | - | 0–1 | roll weight observed by the actor (1 stability, 0 agility) |
+    """
+
+    altitude_m: float = field(metadata=_rng(500.0, 20000.0))
+    speed_mps: float = field(metadata=_rng(80.0, 700.0))
+    row: float = field(metadata=_rng(0.0, 1.0))
+
+
+@dataclass(frozen=True)
+class HoldSpec:
+    """The weapon launch holds altitude and speed; only its ROW is configured.
+
+    | key | unit | range | meaning |
+    | --- | --- | --- | --- |
+    | row | - | 0–1 | roll weight observed by the actor |
+    """
+
+    row: float = field(metadata=_rng(0.0, 1.0))
+
+
+@dataclass(frozen=True)
+class ManeuverConfig:
+    """Parameters of the maneuver library (see the module table for how each is used).
+
+    | key | unit | default | meaning |
+    | --- | --- | --- | --- |
+    | penetration_east_m, penetration_north_m | m | 0, 0 | penetration point in ``map`` (*) |
+    | arrival_radius_m | m | 1000 | closer than this to the point, P_az is undefined: hold heading |
+    | directional_attack | - | 6000 m, 280 m/s, ROW 0.8 | :class:`FlightSpec` |
+    | climbing_expansion | - | 8000 m, 280 m/s, ROW 0.5 | :class:`FlightSpec` |
+    | tail_escape | - | 6000 m, 300 m/s, ROW 0.0 | :class:`FlightSpec` |
+    | offset_guidance | - | 6000 m, 280 m/s, ROW 0.8 | :class:`FlightSpec` |
+    | s_maneuver | - | 6000 m, 280 m/s, ROW 0.3 | :class:`FlightSpec` |
+    | weapon_launch | - | ROW 1.0 | :class:`HoldSpec` |
+    | offset_angle_rad | rad | π/6 | offset guidance: heading = G_az + this (Table 1) |
+    | s_amplitude_rad | rad | π/4 | S maneuver: heading offset either side of the base |
+    | s_period_s | s | 60 | S maneuver: one full left-right cycle |
+
+    (*) The default is the scenario origin, which lies between the two start points.
+    """
+
+    penetration_east_m: float = field(default=0.0, metadata=_rng(-1e7, 1e7))
+    penetration_north_m: float = field(default=0.0, metadata=_rng(-1e7, 1e7))
+    arrival_radius_m: float = field(default=1000.0, metadata=_rng(0.0, 1e6))
+    directional_attack: FlightSpec = field(default_factory=lambda: FlightSpec(6000.0, 280.0, 0.8))
+    climbing_expansion: FlightSpec = field(default_factory=lambda: FlightSpec(8000.0, 280.0, 0.5))
+    tail_escape: FlightSpec = field(default_factory=lambda: FlightSpec(6000.0, 300.0, 0.0))
+    offset_guidance: FlightSpec = field(default_factory=lambda: FlightSpec(6000.0, 280.0, 0.8))
+    s_maneuver: FlightSpec = field(default_factory=lambda: FlightSpec(6000.0, 280.0, 0.3))
+    weapon_launch: HoldSpec = field(default_factory=lambda: HoldSpec(1.0))
+    offset_angle_rad: float = field(default=math.pi / 6.0, metadata=_rng(-math.pi, math.pi))
+    s_amplitude_rad: float = field(default=math.pi / 4.0, metadata=_rng(0.0, math.pi / 2.0))
+    s_period_s: float = field(default=60.0, metadata=_rng(1.0, 3600.0))
+
+    @classmethod
+    def from_dict(cls, data: typing.Mapping[str, typing.Any]) -> ManeuverConfig:
+        """Strict load (unknown keys, wrong types, out-of-range values raise ``ConfigError``)."""
+        return from_dict(cls, dict(data))
+
+
+@dataclass(frozen=True, slots=True)
+class Setpoint:
+    """What the actor flies.
+
+    | field | unit | meaning |
+    | --- | --- | --- |
+    | heading_rad | rad | desired compass heading, [0, 2π) |
+    | altitude_m | m | desired altitude above MSL |
+    | speed_mps | m/s | desired true airspeed |
+    | row | - | roll weight, 0..1 |
+    | fire | 0/1 | launch a missile now |
+    """
+
+    heading_rad: float
+    altitude_m: float
+    speed_mps: float
+    row: float
+    fire: bool = False
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        return SETPOINT_FIELDS
+
+    def as_floats(self) -> list[float]:
+        """Values in :meth:`field_names` order as floats (fire → 0/1), for a JointState."""
+        return [float(getattr(self, n)) for n in SETPOINT_FIELDS]
+
+    @classmethod
+    def from_floats(cls, names: typing.Iterable[str], values: typing.Iterable[float]) -> Setpoint:
+        """Inverse of :meth:`as_floats`, by name; unknown or missing names raise ``ValueError``."""
+        kwargs: dict[str, typing.Any] = {}
+        for n, v in zip(names, values):
+            if n not in SETPOINT_FIELDS:
+                raise ValueError(f"unknown setpoint field {n!r}")
+            kwargs[n] = bool(float(v) >= 0.5) if n == "fire" else float(v)
+        missing = [n for n in SETPOINT_FIELDS[:4] if n not in kwargs]
+        if missing:
+            raise ValueError(f"setpoint fields missing: {missing}")
+        return cls(**kwargs)
+
+
+SETPOINT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(Setpoint))
+
+
+def _finite(*values: float) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def _first_finite(*values: float) -> float:
+    for v in values:
+        if math.isfinite(v):
+            return v
+    return 0.0  # Nothing known at all (not even own heading): fly north rather than NaN.
+
+
+def penetration_bearing(situation: Situation, config: ManeuverConfig) -> float:
+    """P_az: compass bearing to the penetration point; NaN when at the point or position unknown."""
+    de = config.penetration_east_m - situation.own_east_m
+    dn = config.penetration_north_m - situation.own_north_m
+    if not _finite(de, dn) or math.hypot(de, dn) <= config.arrival_radius_m:
+        return math.nan
+    return bearing_of_enu_vector(de, dn)
+
+
+def s_pattern_offset(time_s: float, config: ManeuverConfig) -> float:
+    """Heading offset of the S pattern at ``time_s``: +A in the first half period, −A after."""
+    phase = math.fmod(time_s, config.s_period_s)
+    if phase < 0.0:
+        phase += config.s_period_s
+    return config.s_amplitude_rad if phase < 0.5 * config.s_period_s else -config.s_amplitude_rad
+
+
+def _fly(spec: FlightSpec, heading_rad: float) -> Setpoint:
+    return Setpoint(wrap_2pi(heading_rad), spec.altitude_m, spec.speed_mps, spec.row, False)
+
+
+def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverConfig) -> Setpoint:
+    """The setpoint of ``maneuver`` in ``situation`` (Table 1; see the module table)."""
+    m = Maneuver(maneuver)
+    own = situation.own_heading_rad
+    p_az = penetration_bearing(situation, config)
+    t_az = situation.target_bearing_rad
+    if m is Maneuver.DIRECTIONAL_ATTACK:
+        return _fly(config.directional_attack, _first_finite(p_az, own))
+    if m is Maneuver.CLIMBING_EXPANSION:
+        return _fly(config.climbing_expansion, _first_finite(t_az, p_az, own))
+    if m is Maneuver.TAIL_ESCAPE:
+        # Run from the missile; without its bearing, from the launcher's track.
+        away = _first_finite(situation.missile_bearing_rad + math.pi, t_az + math.pi, own)
+        return _fly(config.tail_escape, away)
+    if m is Maneuver.OFFSET_GUIDANCE:
+        off = config.offset_angle_rad
+        return _fly(config.offset_guidance,
+                    _first_finite(situation.guided_missile_bearing_rad + off, t_az + off, own))
+    if m is Maneuver.S_MANEUVER:
+        base = _first_finite(t_az, p_az, own)
+        return _fly(config.s_maneuver, base + s_pattern_offset(situation.time_s, config))
+    # Weapon launch: hold what the aircraft is doing now, fire on the cue.
+    hold = config.directional_attack
+    return Setpoint(
+        heading_rad=wrap_2pi(_first_finite(own, p_az)),
+        altitude_m=_first_finite(situation.own_altitude_m, hold.altitude_m),
+        speed_mps=_first_finite(situation.v_a_mps, hold.speed_mps),
+        row=config.weapon_launch.row,
+        fire=bool(situation.l_launch_cue and not situation.g_datalink_guidance),
+    )

@@ -1,0 +1,231 @@
+"""Situational awareness (paper section 2.2): own state + own sensor report -> :class:`Situation`.
+
+An aircraft assesses the engagement from what it knows: its own :class:`AircraftState` and its
+own :class:`SensorReport`. It never reads the opponent's ground truth. Whatever needs the radar
+track is NaN without one, never zero.
+
+Definitions (T_az = compass bearing from own aircraft to the track; psi = compass bearing of a
+horizontal velocity vector; all angles compass-style, clockwise positive):
+
+| symbol | field | unit | definition |
+| --- | --- | --- | --- |
+| ΔD | ``delta_d_m`` | m | slant range to the track (the sensor's range, else from positions) |
+| ΔH | ``delta_h_m`` | m | target altitude − own altitude (Earth-curvature corrected, see below) |
+| φA | ``phi_a_rad`` | rad | wrap(T_az − psi_A) ∈ [−π, π): own velocity → LOS (antenna train) |
+| φT | ``phi_t_rad`` | rad | wrap(T_az − psi_T) ∈ [−π, π): target velocity → LOS (aspect) |
+| VA | ``v_a_mps`` | m/s | own speed, norm of the ENU velocity |
+| VT | ``v_t_mps`` | m/s | target speed, norm of the tracked ENU velocity |
+| Δφ | ``delta_phi_rad`` | rad | φT − φA wrapped by the paper's three cases to [−π, π] |
+| S_D | ``s_d`` | - | clip(ΔD / 100 km) ∈ [0, 1] |
+| S_H | ``s_h`` | - | clip(ΔH / 10 000 m) |
+| S_V | ``s_v`` | - | clip((VT − VA) / 340 m/s) |
+| S_A | ``s_a`` | - | clip(Δφ / 180°) |
+| W | ``w_missile_warning`` | 0/1 | missile-warning receiver: an opponent seeker is active on us |
+| S | ``s_radar_track`` | 0/1 | own radar holds a track of the opponent |
+| G | ``g_datalink_guidance`` | 0/1 | own missile in flight needs midcourse support |
+| F | ``f_inside_area`` | 0/1 | inside the operational area |
+| L | ``l_launch_cue`` | 0/1 | track inside the launch envelope and a missile left |
+
+Extra fields the maneuver library needs (the tactics node sees only ``<ac>/situation``):
+
+| field | unit | meaning |
+| --- | --- | --- |
+| ``time_s`` | s | sim time of the report the situation was built from |
+| ``own_heading_rad`` | rad | own compass heading (nose), [0, 2π) |
+| ``own_altitude_m`` | m | own altitude above MSL |
+| ``own_east_m``, ``own_north_m`` | m | own ENU ``map`` position (for the penetration P_az) |
+| ``target_bearing_rad`` | rad | T_az, compass bearing to the track (NaN without track) |
+| ``missile_bearing_rad`` | rad | M_az, compass bearing to the warned missile (NaN if none) |
+| ``guided_missile_bearing_rad`` | rad | G_az, compass bearing to own guided missile (NaN: none) |
+| ``missiles_left`` | count | own missiles not yet fired |
+
+Reading of the paper (section 2.2 and Fig. 3) and deviations:
+
+- φA and φT are the two "relative heading angles" of Fig. 3, both measured from each aircraft's
+  velocity to the red→blue line of sight, signed in [−180°, 180°] as the text says. With the
+  paper's formula Δφ = φT − φA (wrapped) the LOS cancels and Δφ = wrap(psi_A − psi_T): the
+  relative heading, which is what the text calls Δφ ("the relative heading angle ... expressed
+  by Δφ"). S_A is therefore ≈ 0 for parallel tracks and ±1 for opposite tracks. The wrap is
+  the paper's three-case formula, applied once (φT − φA lies in (−2π, 2π)).
+- ``S_D = ΔD / 100`` has no unit in the paper; ΔD is read in km so that 100 km → 1 (a BVR
+  scale; with metres every BVR range would saturate at 1).
+- ΔH sign: target minus own, the same order as the paper's S_V = (VT − VA) / 340.
+- The ENU ``up`` of two aircraft far from the origin is not their altitude difference: the
+  tangent plane drops below the sphere by r² / 2R (785 m at 100 km), so ΔH adds
+  (r_T² − r_A²) / 2R, r being the horizontal distance from the origin.
+- VA and VT are ground-velocity norms for both aircraft, so that S_V compares like with like
+  (the track gives the target's ground velocity; there is no wind in the simulation).
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+from dataclasses import dataclass, fields
+
+from bvr_nodes.core.aircraft import AircraftState
+from bvr_nodes.core.frames import bearing_of_enu_vector, wrap_pi
+from bvr_nodes.core.sensors import SensorReport
+
+NAN = math.nan
+
+#: Paper scale of S_D: 100 (km, see module docstring).
+DISTANCE_SCALE_M = 100_000.0
+#: Paper scale of S_H: 10 000 m.
+ALTITUDE_SCALE_M = 10_000.0
+#: Paper scale of S_V: 340 m/s (about Mach 1 at sea level).
+SPEED_SCALE_MPS = 340.0
+#: Mean Earth radius for the tangent-plane curvature correction of ΔH.
+EARTH_RADIUS_M = 6_371_000.0
+#: Below this horizontal speed a velocity has no usable direction; use the nose heading.
+_MIN_TRACK_SPEED_MPS = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class Situation:
+    """The situational vector, the four scores and the binary signals (see module tables)."""
+
+    delta_d_m: float = NAN
+    delta_h_m: float = NAN
+    phi_a_rad: float = NAN
+    phi_t_rad: float = NAN
+    v_a_mps: float = NAN
+    v_t_mps: float = NAN
+    s_d: float = NAN
+    s_h: float = NAN
+    s_v: float = NAN
+    s_a: float = NAN
+    w_missile_warning: bool = False
+    s_radar_track: bool = False
+    g_datalink_guidance: bool = False
+    f_inside_area: bool = True
+    l_launch_cue: bool = False
+    time_s: float = 0.0
+    delta_phi_rad: float = NAN
+    own_heading_rad: float = NAN
+    own_altitude_m: float = NAN
+    own_east_m: float = NAN
+    own_north_m: float = NAN
+    target_bearing_rad: float = NAN
+    missile_bearing_rad: float = NAN
+    guided_missile_bearing_rad: float = NAN
+    missiles_left: int = 0
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Field names in :meth:`as_floats` order (the ``name[]`` of the JointState)."""
+        return SITUATION_FIELDS
+
+    def as_floats(self) -> list[float]:
+        """Values in :meth:`field_names` order as floats (bools → 0/1, unknown → NaN)."""
+        return [float(getattr(self, n)) for n in SITUATION_FIELDS]
+
+    @classmethod
+    def from_floats(cls, names: typing.Iterable[str], values: typing.Iterable[float]) -> Situation:
+        """Inverse of :meth:`as_floats`, by name; unknown names raise ``ValueError``.
+
+        A bool is true for a value ≥ 0.5 (NaN → false); a count rounds (NaN → 0).
+        """
+        kwargs: dict[str, typing.Any] = {}
+        for n, v in zip(names, values):
+            kind = _KINDS.get(n)
+            if kind is None:
+                raise ValueError(f"unknown situation field {n!r}")
+            v = float(v)
+            if kind is bool:
+                kwargs[n] = bool(v >= 0.5)
+            elif kind is int:
+                kwargs[n] = round(v) if math.isfinite(v) else 0
+            else:
+                kwargs[n] = v
+        return cls(**kwargs)
+
+
+SITUATION_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(Situation))
+_KINDS: dict[str, type] = typing.get_type_hints(Situation)
+
+
+def paper_wrap_deg(delta_deg: float) -> float:
+    """The paper's three-case wrap of φT − φA (degrees): −360 above 180, +360 below −180."""
+    if delta_deg > 180.0:
+        return delta_deg - 360.0
+    if delta_deg < -180.0:
+        return delta_deg + 360.0
+    return delta_deg
+
+
+def _clip(x: float) -> float:
+    # NaN passes through: min/max would silently turn it into a bound.
+    return x if math.isnan(x) else min(1.0, max(-1.0, x))
+
+
+def _track_bearing(v_east: float, v_north: float, fallback: float) -> float:
+    if math.hypot(v_east, v_north) < _MIN_TRACK_SPEED_MPS:
+        return fallback
+    return bearing_of_enu_vector(v_east, v_north)
+
+
+def assess(own: AircraftState, report: SensorReport) -> Situation:
+    """Build the :class:`Situation` from own state and own sensors only (see module tables)."""
+    v_a = math.sqrt(own.v_east_mps ** 2 + own.v_north_mps ** 2 + own.v_up_mps ** 2)
+    psi_a = _track_bearing(own.v_east_mps, own.v_north_mps, own.heading_rad)
+
+    de = report.target_east_m - own.east_m
+    dn = report.target_north_m - own.north_m
+    du = report.target_up_m - own.up_m
+    # NaN positions (no track) make every derived value NaN by arithmetic, as intended.
+    delta_d = report.target_range_m
+    if not math.isfinite(delta_d):
+        delta_d = math.sqrt(de * de + dn * dn + du * du)
+    t_az = report.target_bearing_rad
+    if not math.isfinite(t_az) and math.isfinite(de) and math.isfinite(dn):
+        t_az = bearing_of_enu_vector(de, dn)
+    r2_t = report.target_east_m ** 2 + report.target_north_m ** 2
+    r2_a = own.east_m ** 2 + own.north_m ** 2
+    delta_h = du + (r2_t - r2_a) / (2.0 * EARTH_RADIUS_M)
+
+    tv_e, tv_n, tv_u = report.target_v_east_mps, report.target_v_north_mps, report.target_v_up_mps
+    v_t = math.sqrt(tv_e * tv_e + tv_n * tv_n + tv_u * tv_u)
+    if math.isfinite(tv_e) and math.isfinite(tv_n) \
+            and math.hypot(tv_e, tv_n) >= _MIN_TRACK_SPEED_MPS:
+        psi_t = bearing_of_enu_vector(tv_e, tv_n)
+    else:
+        psi_t = NAN
+
+    if math.isfinite(t_az):
+        phi_a = wrap_pi(t_az - psi_a)
+        phi_t = wrap_pi(t_az - psi_t) if math.isfinite(psi_t) else NAN
+    else:
+        phi_a = phi_t = NAN
+    if math.isfinite(phi_a) and math.isfinite(phi_t):
+        delta_phi = math.radians(paper_wrap_deg(math.degrees(phi_t - phi_a)))
+    else:
+        delta_phi = NAN
+
+    return Situation(
+        delta_d_m=delta_d,
+        delta_h_m=delta_h,
+        phi_a_rad=phi_a,
+        phi_t_rad=phi_t,
+        v_a_mps=v_a,
+        v_t_mps=v_t,
+        s_d=_clip(delta_d / DISTANCE_SCALE_M),
+        s_h=_clip(delta_h / ALTITUDE_SCALE_M),
+        s_v=_clip((v_t - v_a) / SPEED_SCALE_MPS),
+        s_a=_clip(delta_phi / math.pi),
+        w_missile_warning=bool(report.mwr_warning),
+        s_radar_track=bool(report.radar_track),
+        g_datalink_guidance=bool(report.datalink_active),
+        f_inside_area=bool(report.inside_area),
+        l_launch_cue=bool(report.launch_cue),
+        time_s=report.time_s,
+        delta_phi_rad=delta_phi,
+        own_heading_rad=own.heading_rad,
+        own_altitude_m=own.altitude_m,
+        own_east_m=own.east_m,
+        own_north_m=own.north_m,
+        target_bearing_rad=t_az,
+        missile_bearing_rad=report.missile_bearing_rad,
+        guided_missile_bearing_rad=report.guided_missile_bearing_rad,
+        missiles_left=int(report.missiles_left),
+    )

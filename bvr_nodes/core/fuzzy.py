@@ -11,7 +11,8 @@ Unknown input (NaN, e.g. no radar track) gives ``None``: no evidence, never a st
 Gaussian sets: μ(x) = exp(−(x − c)² / (2σ²)). The outer sets of each variable are *shoulders*
 (μ = 1 beyond their centre), the usual closure of a fuzzy partition, so that a saturated score
 (S_H = 1) is fully "P" instead of drifting towards zero membership of every set. Neighbouring
-sets share σ, so the hard-state boundary is the midpoint of their centres.
+sets share σ, so the hard-state boundary is the midpoint of their centres, where both
+memberships are about 0.5 (σ ≈ half the centre spacing / 1.18).
 
 | variable | meaning | set | shape | centre c | σ | hard boundary (physical) |
 | --- | --- | --- | --- | --- | --- | --- |
@@ -24,8 +25,8 @@ sets share σ, so the hard-state boundary is the midpoint of their centres.
 | S_V | (VT − VA) / 340 | P | right shoulder | +0.2 | 0.08 | S_V > +0.1 (target ≥ 34 m/s faster) |
 | | | Z | Gaussian | 0.0 | 0.08 | |
 | | | N | left shoulder | −0.2 | 0.08 | S_V < −0.1 (target ≥ 34 m/s slower) |
-| S_D | ΔD / 100 km | L | right shoulder | 0.8 | 0.2 | S_D > 0.4 (range > 40 km) |
-| | | S | left shoulder | 0.0 | 0.2 | S_D ≤ 0.4 |
+| S_D | ΔD / 100 km | L | right shoulder | 0.6 | 0.17 | S_D > 0.4 (range > 40 km) |
+| | | S | left shoulder | 0.2 | 0.17 | S_D ≤ 0.4 |
 
 Why these centres: the paper gives none. |ΔH| and |VT − VA| rarely exceed 3 km and 100 m/s, so
 centres at ±1 would leave everything "Z"; the boundaries are set where the tactic changes
@@ -90,7 +91,7 @@ SCORE_SETS: dict[str, tuple[GaussianSet, ...]] = {
             GaussianSet("N", -0.2, 0.08, -1)),
     "S_V": (GaussianSet("P", 0.2, 0.08, +1), GaussianSet("Z", 0.0, 0.08),
             GaussianSet("N", -0.2, 0.08, -1)),
-    "S_D": (GaussianSet("L", 0.8, 0.2, +1), GaussianSet("S", 0.0, 0.2, -1)),
+    "S_D": (GaussianSet("L", 0.6, 0.17, +1), GaussianSet("S", 0.2, 0.17, -1)),
 }
 
 #: States of every network variable, in the order the network and the fast path use.

@@ -1,0 +1,155 @@
+"""Maneuver library: Table 1 headings, fallbacks, the S pattern, weapon launch, strict config."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import yaml
+
+from bvr_nodes.core.config import ConfigError
+from bvr_nodes.core.maneuvers import (
+    MANEUVER_NAMES,
+    MANEUVERS,
+    FlightSpec,
+    Maneuver,
+    ManeuverConfig,
+    Setpoint,
+    penetration_bearing,
+    s_pattern_offset,
+    setpoint,
+)
+from bvr_nodes.core.situation import Situation
+
+CFG = ManeuverConfig()
+TWO_PI = 2.0 * math.pi
+
+
+def sit(**kw) -> Situation:
+    base = {"own_heading_rad": 1.2, "own_altitude_m": 7000.0, "own_east_m": 0.0,
+            "own_north_m": -50_000.0, "v_a_mps": 260.0, "time_s": 0.0}
+    base.update(kw)
+    return Situation(**base)
+
+
+def angle_close(a: float, b: float) -> bool:
+    return abs(math.remainder(a - b, TWO_PI)) < 1e-9
+
+
+def test_six_maneuvers_in_table_order():
+    assert MANEUVER_NAMES == ("directional_attack", "climbing_expansion", "tail_escape",
+                              "offset_guidance", "s_maneuver", "weapon_launch")
+    assert [Maneuver(n) for n in MANEUVER_NAMES] == list(MANEUVERS)
+
+
+def test_directional_attack_flies_to_the_penetration_point():
+    sp = setpoint(Maneuver.DIRECTIONAL_ATTACK, sit(), CFG)
+    assert angle_close(sp.heading_rad, 0.0)  # point (0, 0) lies due north
+    assert (sp.altitude_m, sp.speed_mps, sp.row, sp.fire) == (6000.0, 280.0, 0.8, False)
+    west = setpoint("directional_attack", sit(own_east_m=10_000.0, own_north_m=0.0), CFG)
+    assert angle_close(west.heading_rad, 1.5 * math.pi)
+    at_point = sit(own_east_m=100.0, own_north_m=0.0)
+    assert math.isnan(penetration_bearing(at_point, CFG))
+    assert angle_close(setpoint("directional_attack", at_point, CFG).heading_rad, 1.2)
+
+
+def test_climbing_expansion_closes_on_the_track_and_climbs():
+    sp = setpoint(Maneuver.CLIMBING_EXPANSION, sit(target_bearing_rad=1.0), CFG)
+    assert angle_close(sp.heading_rad, 1.0)
+    assert sp.altitude_m == 8000.0 and sp.row == 0.5
+    assert sp.altitude_m - CFG.directional_attack.altitude_m == 2000.0  # Table 1's step
+    no_track = setpoint(Maneuver.CLIMBING_EXPANSION, sit(), CFG)
+    assert angle_close(no_track.heading_rad, 0.0)  # falls back to P_az
+
+
+def test_tail_escape_turns_away_from_the_missile():
+    sp = setpoint(Maneuver.TAIL_ESCAPE, sit(missile_bearing_rad=0.5, target_bearing_rad=2.0),
+                  CFG)
+    assert angle_close(sp.heading_rad, 0.5 + math.pi)
+    assert sp.speed_mps == 300.0 and sp.row == 0.0
+    from_track = setpoint(Maneuver.TAIL_ESCAPE, sit(target_bearing_rad=2.0), CFG)
+    assert angle_close(from_track.heading_rad, 2.0 + math.pi)
+    blind = setpoint(Maneuver.TAIL_ESCAPE, sit(), CFG)
+    assert angle_close(blind.heading_rad, 1.2)
+
+
+def test_offset_guidance_cranks_pi_over_six():
+    sp = setpoint(Maneuver.OFFSET_GUIDANCE, sit(guided_missile_bearing_rad=6.0), CFG)
+    assert angle_close(sp.heading_rad, 6.0 + math.pi / 6.0)
+    assert 0.0 <= sp.heading_rad < TWO_PI and sp.row == 0.8
+    fallback = setpoint(Maneuver.OFFSET_GUIDANCE, sit(target_bearing_rad=0.3), CFG)
+    assert angle_close(fallback.heading_rad, 0.3 + math.pi / 6.0)
+
+
+def test_s_maneuver_alternates_about_its_base():
+    a = CFG.s_amplitude_rad
+    assert s_pattern_offset(0.0, CFG) == a and s_pattern_offset(29.9, CFG) == a
+    assert s_pattern_offset(30.0, CFG) == -a and s_pattern_offset(59.9, CFG) == -a
+    assert s_pattern_offset(60.0, CFG) == a and s_pattern_offset(-1.0, CFG) == -a
+    t_az = 2.0
+    left = setpoint(Maneuver.S_MANEUVER, sit(target_bearing_rad=t_az, time_s=10.0), CFG)
+    right = setpoint(Maneuver.S_MANEUVER, sit(target_bearing_rad=t_az, time_s=40.0), CFG)
+    assert angle_close(left.heading_rad, t_az + a) and angle_close(right.heading_rad, t_az - a)
+    search = setpoint(Maneuver.S_MANEUVER, sit(time_s=40.0), CFG)  # no track → about P_az
+    assert angle_close(search.heading_rad, -a)
+    assert left.row == 0.3
+
+
+def test_weapon_launch_holds_and_fires_on_the_cue():
+    hold = sit(l_launch_cue=True, target_bearing_rad=0.1)
+    sp = setpoint(Maneuver.WEAPON_LAUNCH, hold, CFG)
+    assert angle_close(sp.heading_rad, 1.2)
+    assert (sp.altitude_m, sp.speed_mps, sp.row, sp.fire) == (7000.0, 260.0, 1.0, True)
+    assert not setpoint(Maneuver.WEAPON_LAUNCH, sit(l_launch_cue=False), CFG).fire
+    # A missile already under datalink support: no ripple fire on the next step.
+    busy = sit(l_launch_cue=True, g_datalink_guidance=True)
+    assert not setpoint(Maneuver.WEAPON_LAUNCH, busy, CFG).fire
+    for m in MANEUVERS[:-1]:
+        assert not setpoint(m, hold, CFG).fire
+
+
+def test_every_setpoint_is_finite_even_with_nothing_known():
+    for m in MANEUVERS:
+        sp = setpoint(m, Situation(), CFG)
+        assert all(math.isfinite(x) for x in sp.as_floats()), m
+        assert 0.0 <= sp.heading_rad < TWO_PI and 0.0 <= sp.row <= 1.0
+
+
+def test_setpoint_jointstate_round_trip():
+    sp = Setpoint(1.0, 6000.0, 280.0, 0.8, True)
+    assert Setpoint.field_names() == ("heading_rad", "altitude_m", "speed_mps", "row", "fire")
+    assert Setpoint.from_floats(Setpoint.field_names(), sp.as_floats()) == sp
+    with pytest.raises(ValueError, match="unknown"):
+        Setpoint.from_floats(["yaw"], [0.0])
+    with pytest.raises(ValueError, match="missing"):
+        Setpoint.from_floats(["heading_rad"], [0.0])
+
+
+def test_config_from_yaml_is_strict():
+    text = """
+    penetration_east_m: 20000.0
+    climbing_expansion: {altitude_m: 4000.0, speed_mps: 200.0, row: 0.4}
+    weapon_launch: {row: 0.9}
+    s_period_s: 40.0
+    """
+    cfg = ManeuverConfig.from_dict(yaml.safe_load(text))
+    assert cfg.penetration_east_m == 20000.0 and cfg.s_period_s == 40.0
+    assert cfg.climbing_expansion == FlightSpec(4000.0, 200.0, 0.4)
+    assert cfg.weapon_launch.row == 0.9
+    assert cfg.tail_escape == CFG.tail_escape  # untouched keys keep their one default
+    with pytest.raises(ConfigError, match="penetration_est_m: unknown key"):
+        ManeuverConfig.from_dict({"penetration_est_m": 1.0})
+    with pytest.raises(ConfigError, match=r"tail_escape\.altitude_m: required key is missing"):
+        ManeuverConfig.from_dict({"tail_escape": {"speed_mps": 320.0, "row": 0.0}})
+    with pytest.raises(ConfigError, match=r"s_maneuver\.row: 1.5 is out of range"):
+        ManeuverConfig.from_dict({"s_maneuver": {"altitude_m": 6000.0, "speed_mps": 280.0,
+                                                 "row": 1.5}})
+    with pytest.raises(ConfigError, match="expected a number"):
+        ManeuverConfig.from_dict({"s_period_s": "fast"})
+
+
+def test_default_rows_order_stability_versus_agility():
+    rows = {m: setpoint(m, sit(l_launch_cue=True), CFG).row for m in MANEUVERS}
+    assert rows[Maneuver.WEAPON_LAUNCH] == 1.0 and rows[Maneuver.TAIL_ESCAPE] == 0.0
+    assert rows[Maneuver.TAIL_ESCAPE] < rows[Maneuver.S_MANEUVER] \
+        < rows[Maneuver.CLIMBING_EXPANSION] < rows[Maneuver.DIRECTIONAL_ATTACK]

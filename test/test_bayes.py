@@ -1,4 +1,4 @@
-"""Bayesian tactic selector: fit, full / partial / soft evidence, fast path == pgmpy, BIF round trip.
+"""Bayesian tactic selector: fit, full / partial / soft evidence, fast path == pgmpy, BIF I/O.
 
 The network is fitted on expert-labelled synthetic situations (the real dataset comes from
 simulated engagements and is built elsewhere).

@@ -1,4 +1,4 @@
-"""Situation awareness: the scores against hand-computed values, the ±180° wrap, NaN without track."""
+"""Situation awareness: scores vs hand-computed values, the ±180° wrap, NaN without a track."""
 
 from __future__ import annotations
 
@@ -179,3 +179,22 @@ def test_jointstate_round_trip():
     assert math.isnan(again.s_d) and again.missiles_left == 0 and again.f_inside_area
     with pytest.raises(ValueError, match="unknown situation field"):
         Situation.from_floats(["bogus"], [1.0])
+
+
+def test_decision_core_never_imports_ros():
+    # Static check on the source: the decision layer must stay ROS-free (core rule).
+    import ast
+    import importlib.util
+    from pathlib import Path
+
+    for mod in ("situation", "fuzzy", "maneuvers", "expert", "bayes"):
+        spec = importlib.util.find_spec(f"bvr_nodes.core.{mod}")
+        tree = ast.parse(Path(spec.origin).read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [node.module or ""]
+            else:
+                continue
+            assert not any(n.split(".")[0] in ("rclpy", "rosidl_runtime_py") for n in names), mod

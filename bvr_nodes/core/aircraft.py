@@ -180,10 +180,16 @@ class Aircraft:
                              f"{', '.join(available_models(root_dir))}")
         self.model = model
         self.plane = plane
-        self.fdm = jsbsim.FGFDMExec(root_dir)
+        self.root_dir = root_dir
+        self._build()
+        self.command = Command()
+        self.state: AircraftState | None = None
+
+    def _build(self) -> None:
+        self.fdm = jsbsim.FGFDMExec(self.root_dir)
         self.fdm.set_debug_level(0)
-        if not self.fdm.load_model(model):
-            raise ValueError(f"JSBSim failed to load aircraft model {model!r}")
+        if not self.fdm.load_model(self.model):
+            raise ValueError(f"JSBSim failed to load aircraft model {self.model!r}")
         self.fdm.set_dt(1.0 / SIM_RATE_HZ)
         pm = self.fdm.get_property_manager()
         self._nodes = [pm.get_node(name, True) for name, _ in _READ]
@@ -191,11 +197,16 @@ class Aircraft:
         self._cmd_nodes = [pm.get_node(name, True) for name in (
             "fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
             "fcs/throttle-cmd-norm")]
-        self.command = Command()
-        self.state: AircraftState | None = None
 
     def reset(self, ic: InitialConditions, trim: bool = True) -> AircraftState:
-        """Put the aircraft at ``ic``, engines running, gear up, trimmed for level flight."""
+        """Put the aircraft at ``ic``, engines running, gear up, trimmed for level flight.
+
+        The FDM is rebuilt (about 5 ms): JSBSim's ``reset_to_initial_conditions`` keeps engine
+        and FCS filter states from the previous run, which makes a reset with the same seed give
+        a different trajectory. Determinism is worth the few milliseconds per episode.
+        """
+        if self.state is not None:
+            self._build()
         if self.plane is None:
             self.plane = frames.LocalTangentPlane(math.radians(ic.lat_deg), math.radians(ic.lon_deg))
         f = self.fdm
@@ -209,7 +220,7 @@ class Aircraft:
         f["ic/alpha-deg"] = 3.0
         f["ic/beta-deg"] = 0.0
         f["ic/p-rad_sec"] = f["ic/q-rad_sec"] = f["ic/r-rad_sec"] = 0.0
-        f.reset_to_initial_conditions(0)
+        f.run_ic()
         f["propulsion/set-running"] = -1
         f["gear/gear-cmd-norm"] = 0.0
         f["gear/gear-pos-norm"] = 0.0

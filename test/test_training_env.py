@@ -1,0 +1,91 @@
+"""The PHP-ROW training env: Gymnasium compliance, determinism, PHP and ROW semantics."""
+
+import math
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from bvr_nodes.core.observation import OBS_NAMES
+from bvr_nodes.training.env import VARIANTS, EnvConfig, HeadingEnv, step_reward
+
+
+def test_check_env_passes():
+    check_env(HeadingEnv(), skip_render_check=True)
+
+
+def test_same_seed_same_trajectory():
+    def rollout(seed):
+        env = HeadingEnv()
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        rng = np.random.default_rng(seed)
+        for _ in range(50):
+            obs, *_ = env.step(rng.uniform(-0.3, 0.3, 4).astype(np.float32))
+            out.append(obs)
+        return np.array(out)
+
+    np.testing.assert_array_equal(rollout(3), rollout(3))
+    assert not np.array_equal(rollout(3), rollout(4))
+
+
+def test_observation_layout_and_row():
+    env = HeadingEnv()
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (len(OBS_NAMES),) == (13,)
+    assert obs[OBS_NAMES.index("row")] == pytest.approx(info["row"])
+    assert 0.0 <= info["row"] <= 1.0
+    fixed = HeadingEnv(VARIANTS["no_roll"])
+    assert fixed.reset(seed=0)[1]["row"] == 0.0
+
+
+def test_php_poll_ends_episode_when_heading_missed():
+    env = HeadingEnv(EnvConfig(poll_steps=10))
+    obs, info = env.reset(seed=1)
+    h0 = env.state.heading_rad
+    env.set_target(h0 + math.pi, env.state.altitude_m, env.state.airspeed_mps)
+    hold = np.array([0, 0, 0, 0.0], np.float32)
+    for k in range(10):
+        obs, r, term, trunc, info = env.step(hold)
+    assert term and info.get("php_miss") and not trunc
+
+
+def test_php_poll_redraws_target_when_heading_reached():
+    env = HeadingEnv(EnvConfig(poll_steps=5))
+    env.reset(seed=2)
+    env.set_target(env.state.heading_rad, env.state.altitude_m, env.state.airspeed_mps)
+    old = env.target
+    for _ in range(5):
+        _, _, term, _, info = env.step(np.zeros(4, np.float32))
+    assert not term and info.get("php_hit") and env.target != old
+
+
+def test_no_php_never_polls_and_truncates_at_max_steps():
+    env = HeadingEnv(EnvConfig(php=False, max_steps=30, poll_steps=5))
+    env.reset(seed=0)
+    env.set_target(env.state.heading_rad + math.pi, env.state.altitude_m, env.state.airspeed_mps)
+    for k in range(30):
+        _, _, term, trunc, info = env.step(np.zeros(4, np.float32))
+        assert not term
+    assert trunc
+
+
+def test_reward_terms_at_perfect_tracking():
+    env = HeadingEnv()
+    env.reset(seed=0)
+    s = env.state
+    r = step_reward(s, s.heading_rad, s.altitude_m, s.airspeed_mps, row=1.0)
+    assert r == pytest.approx(3.0 + math.exp(-(s.roll_rad / 0.3) ** 2), rel=1e-9)
+    assert step_reward(s, s.heading_rad, s.altitude_m, s.airspeed_mps, 0.0) == pytest.approx(3.0)
+
+
+def test_crash_is_terminated_with_penalty():
+    env = HeadingEnv(EnvConfig(php=False))
+    env.reset(seed=0, options={"row": 0.0})
+    dive = np.array([0, -1, 0, 1], np.float32)
+    for _ in range(1000):
+        _, r, term, trunc, info = env.step(dive)
+        if term:
+            break
+    assert term and "crash" in info and not trunc
+    assert r < 3.0

@@ -1,0 +1,26 @@
+"""Shipped trained artifacts: actors (``<variant>.pt`` + ``.json``) and the tactics network.
+
+| file | what |
+| --- | --- |
+| ``php_row.pt`` | PHP-ROW actor (default of ``actor_node``) |
+| ``ppo.pt`` | plain PPO actor (no PHP, ROW ≡ 1) |
+| ``full_roll.pt`` | PHP, full roll restriction (ROW ≡ 1) |
+| ``no_roll.pt`` | PHP, no roll restriction (ROW ≡ 0) |
+
+Each ``.json`` beside a model records steps, wall time, seed, config and evaluation figures.
+"""
+
+from __future__ import annotations
+
+import os
+
+MODELS_DIR = os.path.dirname(os.path.abspath(__file__))
+
+
+def model_path(name: str) -> str:
+    """Path of a shipped artifact by file name."""
+    return os.path.join(MODELS_DIR, name)
+
+
+def default_actor_path() -> str:
+    return model_path("php_row.pt")

@@ -1,0 +1,135 @@
+"""actor_node: the trained PPO actor (or the PID baseline) flying one aircraft.
+
+Topics (relative: ``actor_node --ros-args -r __ns:=/red`` flies red)
+
+| topic | type | dir | content |
+| --- | --- | --- | --- |
+| ``odom`` | nav_msgs/Odometry | in | own state, ENU ``map`` pose, FLU twist |
+| ``setpoint`` | sensor_msgs/JointState | in | heading_rad, altitude_m, speed_mps, row, fire |
+| ``control`` | sensor_msgs/Joy | out | axes [aileron, elevator, rudder, throttle], buttons [fire]; one per odom, stamped with that odom's time |
+
+Parameters
+
+| name | default | meaning |
+| --- | --- | --- |
+| ``model_path`` | shipped PHP-ROW actor | actor ``state_dict`` (``.pt``); ``pid`` flies the PID baseline |
+| ``origin_lat_deg``, ``origin_lon_deg`` | 30, 120 | scenario origin of the ENU ``map`` frame (for MSL altitude) |
+| ``sync_setpoint`` | true | once setpoints flow, wait (up to ``setpoint_timeout_s`` wall) for the setpoint stamped like the state, so a lockstep graph is deterministic |
+| ``setpoint_timeout_s`` | 0.5 | wall-clock wait for a matching setpoint before using the latest |
+
+Until the first setpoint arrives the actor holds the heading, altitude and speed of the first
+state it saw. The fire flag of the setpoint is forwarded on ``buttons[0]``. Non-finite setpoint
+values are rejected (logged, counted, previous setpoint kept).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rcl_interfaces.msg import ParameterDescriptor
+from sensor_msgs.msg import JointState, Joy
+
+from bvr_nodes.core import frames
+from bvr_nodes.core.maneuvers import Setpoint
+from bvr_nodes.core.pid import PidAutopilot
+from bvr_nodes.core.policy import ActorController, ModelLoadError
+from bvr_nodes.models import default_actor_path
+from bvr_nodes.nodes import convert
+from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, STATE_QOS
+
+
+class ActorNode(Node):
+    """See module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__("actor_node")
+        p = self.declare_parameter(
+            "model_path", default_actor_path(),
+            ParameterDescriptor(description="actor state_dict (.pt), or 'pid'")).value
+        lat0 = self.declare_parameter("origin_lat_deg", 30.0, ParameterDescriptor(
+            description="scenario origin latitude (deg)")).value
+        lon0 = self.declare_parameter("origin_lon_deg", 120.0, ParameterDescriptor(
+            description="scenario origin longitude (deg)")).value
+        self.sync = self.declare_parameter("sync_setpoint", True, ParameterDescriptor(
+            description="wait for the setpoint stamped like the state")).value
+        self.timeout_s = self.declare_parameter("setpoint_timeout_s", 0.5, ParameterDescriptor(
+            description="wall seconds to wait for a matching setpoint")).value
+        self.controller = PidAutopilot() if p == "pid" else ActorController.from_file(p)
+        self.plane = frames.LocalTangentPlane(math.radians(lat0), math.radians(lon0))
+        self.setpoints: dict[int, Setpoint] = {}
+        self.latest: Setpoint | None = None
+        self.hold: Setpoint | None = None
+        self.pending: tuple[int, Odometry, float] | None = None
+        self.rejected = 0
+        self.pub = self.create_publisher(Joy, "control", CONTROL_QOS)
+        self.create_subscription(Odometry, "odom", self.on_odom, STATE_QOS)
+        self.create_subscription(JointState, "setpoint", self.on_setpoint, CHAIN_QOS)
+        self.create_timer(0.05, self.on_timer)
+        self.get_logger().info(f"flying {self.get_namespace()} with {p}")
+
+    def on_setpoint(self, msg: JointState) -> None:
+        try:
+            sp = Setpoint.from_floats(msg.name, msg.position)
+            bad = [n for n, v in zip(msg.name, msg.position) if not math.isfinite(v)]
+            if bad:
+                raise ValueError(f"non-finite {bad}")
+        except ValueError as exc:
+            self.rejected += 1
+            self.get_logger().warn(f"setpoint rejected ({self.rejected}): {exc}")
+            return
+        stamp = convert.time_to_ns(msg.header.stamp)
+        self.latest = sp
+        self.setpoints[stamp] = sp
+        for old in [k for k in self.setpoints if k < stamp - 50 * convert.STEP_NS]:
+            del self.setpoints[old]
+        if self.pending is not None and self.pending[0] == stamp:
+            self._act(*self.pending[:2], sp)
+
+    def on_odom(self, msg: Odometry) -> None:
+        stamp = convert.time_to_ns(msg.header.stamp)
+        if stamp in self.setpoints or self.latest is None or not self.sync:
+            self._act(stamp, msg, self.setpoints.get(stamp, self.latest))
+        else:
+            self.pending = (stamp, msg, time.monotonic())
+
+    def on_timer(self) -> None:
+        if self.pending is not None and time.monotonic() - self.pending[2] > self.timeout_s:
+            self.get_logger().warn("no setpoint for this state in time; flying the latest")
+            self._act(*self.pending[:2], self.latest)
+
+    def _act(self, stamp: int, msg: Odometry, sp: Setpoint | None) -> None:
+        self.pending = None
+        state = convert.odom_to_state(msg, self.plane)
+        if sp is None:
+            if self.hold is None:
+                self.hold = Setpoint(state.heading_rad, state.altitude_m, state.airspeed_mps, 0.5)
+            sp = self.hold
+        cmd = self.controller.act(state, sp.heading_rad, sp.altitude_m, sp.speed_mps, sp.row)
+        self.pub.publish(convert.command_to_joy(cmd, stamp, sp.fire))
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = ActorNode()
+    except (ModelLoadError, ValueError) as exc:
+        print(f"actor_node: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

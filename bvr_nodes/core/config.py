@@ -73,6 +73,175 @@ class LimitsConfig:
 
 
 @dataclass(frozen=True)
+class WeaponsConfig:
+    """The AIM-120-class missile (``weapons``): airframe, motor, aerodynamics, guidance, fuze.
+
+    Public figures are approximations; where no public figure exists the value is a rationale
+    (design-textbook typical value, or tuned so that the open-literature performance below is
+    reproduced). Reproduced here (see ``test/test_missile.py``): top speed Mach 3-4, head-on
+    kinematic range at 10 km within the open-literature 50-100 km band, tail-on range much
+    shorter.
+
+    | key | unit | meaning |
+    | --- | --- | --- |
+    | launch_mass_kg | kg | mass at launch |
+    | diameter_m | m | body diameter (reference area pi d^2 / 4) |
+    | boost_propellant_kg, boost_time_s | kg, s | boost grain, burnt at a constant rate |
+    | sustain_propellant_kg, sustain_time_s | kg, s | sustain grain, burnt after the boost |
+    | isp_s | s | specific impulse (thrust = mass flow * isp * g0) |
+    | drag_mach, drag_cd0 | -, - | zero-lift drag coefficient table (linear in Mach) |
+    | induced_drag_k | - | drag due to lift: cd_i = k * cn^2 (cn = normal-force coefficient) |
+    | cn_max | - | largest normal-force coefficient (lift limit at low dynamic pressure) |
+    | g_limit | g | structural / autopilot lateral acceleration limit |
+    | nav_constant | - | proportional-navigation gain N |
+    | seeker_range_m | m | active seeker acquisition range; also the range-to-go at which it switches on |
+    | seeker_gimbal_deg | deg | seeker look-angle limit from the missile's velocity vector |
+    | fuze_radius_m | m | proximity-fuze / lethal radius |
+    | arm_time_s | s | fuze safe-arm delay after launch |
+    | max_flight_time_s | s | miss when exceeded (guidance battery / thermal batteries) |
+    | min_speed_mps | m/s | after motor burn-out, a missile slower than this is a miss |
+    | substeps | - | missile integration steps per 0.2 s agent step (12 = every JSBSim frame) |
+    """
+
+    # Wikipedia "AIM-120 AMRAAM" / FAS: 152 kg (335 lb) for AIM-120A/B, 161.5 kg for C-5+.
+    launch_mass_kg: float = field(default=152.0, metadata=_range(20.0, 2000.0))
+    # Wikipedia / FAS: 7 in = 178 mm body diameter.
+    diameter_m: float = field(default=0.178, metadata=_range(0.05, 1.0))
+    # No public grain data. Rationale: a boost-sustain solid motor with ~30 % propellant mass
+    # fraction (typical of AAMs, Fleeman "Tactical Missile Design" ch. 4); split and burn times
+    # chosen so the model reaches Mach ~4 (the figure Wikipedia/FAS quote) after a boost of a
+    # few seconds.
+    boost_propellant_kg: float = field(default=30.0, metadata=_range(0.0, 1000.0))
+    boost_time_s: float = field(default=4.0, metadata=_range(0.1, 60.0))
+    sustain_propellant_kg: float = field(default=16.0, metadata=_range(0.0, 1000.0))
+    sustain_time_s: float = field(default=6.0, metadata=_range(0.1, 120.0))
+    # AP/HTPB composite propellant: 240-265 s (Sutton & Biblarz, "Rocket Propulsion Elements").
+    isp_s: float = field(default=250.0, metadata=_range(100.0, 400.0))
+    # Generic slender AAM zero-lift drag (skin friction + wave + base), referenced to the body
+    # cross-section: ~0.4 subsonic, transonic peak ~0.7, falling to ~0.35 at Mach 4 (shape of
+    # Fleeman's component build-up); an approximation, not AIM-120 data.
+    drag_mach: tuple[float, ...] = (0.0, 0.8, 0.95, 1.05, 1.2, 1.5, 2.0, 3.0, 4.0, 5.0)
+    drag_cd0: tuple[float, ...] = (0.38, 0.40, 0.55, 0.70, 0.68, 0.60, 0.51, 0.41, 0.35, 0.31)
+    # cd_i = cn * alpha with cn = cn_alpha * alpha, cn_alpha ~ 12 /rad for body + tail fins
+    # (slender-body theory plus fins, Fleeman ch. 2) -> k = 1 / cn_alpha ~ 0.08.
+    induced_drag_k: float = field(default=0.08, metadata=_range(0.0, 2.0))
+    # cn_max ~ 6 at ~28 deg angle of attack (same cn_alpha); limits turns at low dynamic pressure.
+    cn_max: float = field(default=6.0, metadata=_range(0.1, 50.0))
+    # ~40 g is the manoeuvre figure commonly quoted for AMRAAM-class missiles (approximation).
+    g_limit: float = field(default=40.0, metadata=_range(1.0, 100.0))
+    # PN gains of 3-5 are the textbook range (Zarchan, "Tactical and Strategic Missile Guidance").
+    nav_constant: float = field(default=4.0, metadata=_range(1.0, 10.0))
+    # The active seeker goes autonomous ("pitbull") ~8-10 NM from the target in open accounts.
+    seeker_range_m: float = field(default=15000.0, metadata=_range(100.0, 100000.0))
+    # Typical radar-seeker gimbal limits in open design texts are +-40..70 deg.
+    seeker_gimbal_deg: float = field(default=60.0, metadata=_range(1.0, 90.0))
+    # ~20 kg blast-fragmentation warhead (Wikipedia: 18-22.7 kg); ~15 m lethal radius assumed.
+    fuze_radius_m: float = field(default=15.0, metadata=_range(0.5, 500.0))
+    # Safe-arm delay so the fuze cannot fire on the launcher (rationale, ~1 s).
+    arm_time_s: float = field(default=1.0, metadata=_range(0.0, 10.0))
+    # Rationale: above the longest kinematic flight (~90 s at 10 km in this model).
+    max_flight_time_s: float = field(default=120.0, metadata=_range(1.0, 1000.0))
+    # Rationale: below ~Mach 0.8 a coasting AAM has no manoeuvre margin left.
+    min_speed_mps: float = field(default=250.0, metadata=_range(0.0, 2000.0))
+    # 3 JSBSim frames per missile step (20 Hz); see bvr_nodes.core.missile for the accuracy test.
+    substeps: int = field(default=4, metadata={"choices": (1, 2, 3, 4, 6, 12)})
+
+    def __post_init__(self) -> None:
+        if len(self.drag_mach) != len(self.drag_cd0) or len(self.drag_mach) < 2:
+            raise ConfigError("weapons.drag_cd0: needs as many values as weapons.drag_mach (>= 2)")
+        if any(b <= a for a, b in zip(self.drag_mach, self.drag_mach[1:])):
+            raise ConfigError("weapons.drag_mach: must be strictly increasing")
+        if any(not 0.0 < c < 10.0 for c in self.drag_cd0):
+            raise ConfigError("weapons.drag_cd0: values must lie in (0, 10)")
+        if self.boost_propellant_kg + self.sustain_propellant_kg >= self.launch_mass_kg:
+            raise ConfigError("weapons.boost_propellant_kg: propellant must be lighter than the "
+                              "launch mass")
+
+
+@dataclass(frozen=True)
+class SensorsConfig:
+    """Own-aircraft sensors (``sensors``): radar, missile-warning receiver.
+
+    | key | unit | meaning |
+    | --- | --- | --- |
+    | radar_range_m | m | detection / track range against a fighter |
+    | radar_azimuth_deg | deg | half-width of the scan volume about the nose, body axes |
+    | radar_elevation_deg | deg | half-height of the scan volume about the nose, body axes |
+    | radar_range_sigma_m | m | 1-sigma Gaussian range noise (0 = exact) |
+    | radar_angle_sigma_deg | deg | 1-sigma Gaussian noise on azimuth and elevation |
+    | radar_velocity_sigma_mps | m/s | 1-sigma Gaussian noise per ENU velocity component |
+    | mwr_range_m | m | an opponent missile with active seeker closer than this raises a warning |
+    """
+
+    # APG-68-class radar: open sources give ~40-50 NM against a fighter-size target.
+    radar_range_m: float = field(default=80000.0, metadata=_range(100.0, 500000.0))
+    # APG-68 scan limits +-60 deg (open sources; mechanically scanned antenna gimbal).
+    radar_azimuth_deg: float = field(default=60.0, metadata=_range(1.0, 180.0))
+    radar_elevation_deg: float = field(default=60.0, metadata=_range(1.0, 90.0))
+    # Noise off by default so that same-seed runs need no noise model; the draws are seeded from
+    # the scenario seed when enabled.
+    radar_range_sigma_m: float = field(default=0.0, metadata=_range(0.0, 10000.0))
+    radar_angle_sigma_deg: float = field(default=0.0, metadata=_range(0.0, 10.0))
+    radar_velocity_sigma_mps: float = field(default=0.0, metadata=_range(0.0, 200.0))
+    # An RWR hears an active seeker well before it arrives; 30 km > seeker range (rationale).
+    mwr_range_m: float = field(default=30000.0, metadata=_range(100.0, 500000.0))
+
+
+@dataclass(frozen=True)
+class RulesConfig:
+    """Engagement rules (``rules``): rack, launch envelope, operational area.
+
+    Launch envelope (used for the launch cue L and to accept a trigger pull): the target must
+    be tracked, within ``launch_off_boresight_deg`` of the nose and at a range in
+    ``[launch_range_min_m, R_max]`` where, with the target aspect angle ``A`` (0 = target nose
+    on the shooter, pi = tail on) and the shooter altitude ``h``,
+
+    ``R_max = (R_tail + (R_head - R_tail) * (1 + cos A) / 2) * f(h)``,
+    ``f(h) = f_sl + (1 - f_sl) * min(h / h_ref, 1)``.
+
+    | key | unit | meaning |
+    | --- | --- | --- |
+    | missiles_per_aircraft | - | rack size |
+    | min_launch_interval_s | s | least time between two launches of one aircraft |
+    | launch_range_min_m | m | minimum launch range |
+    | launch_range_head_on_m | m | R_head: max launch range against a head-on target at h_ref |
+    | launch_range_tail_m | m | R_tail: max launch range against a tail-on target at h_ref |
+    | launch_off_boresight_deg | deg | largest angle between nose and target at launch |
+    | envelope_reference_altitude_m | m | h_ref |
+    | envelope_sea_level_factor | - | f_sl: envelope scale at sea level relative to h_ref |
+    | area_shape | - | ``circle`` (radius) or ``box`` (half extents) around the map origin |
+    | area_radius_m | m | operational-area radius (circle) |
+    | area_half_east_m, area_half_north_m | m | operational-area half extents (box) |
+    | out_of_area_grace_s | s | time outside the area before the aircraft is out of the fight |
+    """
+
+    # F-16 carries up to six AIM-120 on its wing and tip stations; four is the usual BVR load.
+    missiles_per_aircraft: int = field(default=4, metadata=_range(0, 16))
+    # Rationale: a held trigger must not ripple the whole rack in one second.
+    min_launch_interval_s: float = field(default=2.0, metadata=_range(0.0, 60.0))
+    launch_range_min_m: float = field(default=1500.0, metadata=_range(0.0, 50000.0))
+    # Defaults sit inside this model's own kinematic ranges at 10 km against a Mach-0.9 target
+    # (measured in test/test_missile.py), so that a cue means a shot that can hit.
+    launch_range_head_on_m: float = field(default=60000.0, metadata=_range(100.0, 300000.0))
+    launch_range_tail_m: float = field(default=20000.0, metadata=_range(100.0, 300000.0))
+    launch_off_boresight_deg: float = field(default=45.0, metadata=_range(1.0, 180.0))
+    envelope_reference_altitude_m: float = field(default=10000.0,
+                                                 metadata=_range(100.0, 30000.0))
+    # Denser air: this model's head-on range at sea level is ~0.4 of that at 10 km.
+    envelope_sea_level_factor: float = field(default=0.4, metadata=_range(0.05, 2.0))
+    area_shape: str = field(default="circle", metadata={"choices": ("circle", "box")})
+    area_radius_m: float = field(default=100000.0, metadata=_range(1000.0, 2000000.0))
+    area_half_east_m: float = field(default=100000.0, metadata=_range(1000.0, 2000000.0))
+    area_half_north_m: float = field(default=100000.0, metadata=_range(1000.0, 2000000.0))
+    out_of_area_grace_s: float = field(default=0.0, metadata=_range(0.0, 3600.0))
+
+    def __post_init__(self) -> None:
+        if self.launch_range_tail_m > self.launch_range_head_on_m:
+            raise ConfigError("rules.launch_range_tail_m: must not exceed "
+                              "rules.launch_range_head_on_m")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A whole scenario file.
 
@@ -89,6 +258,9 @@ class Scenario:
     | odom_rate_hz | Hz | state publication rate (at most the 5 Hz agent rate) |
     | marker_rate_hz | Hz | ``/visualization/markers`` rate |
     | limits | - | :class:`LimitsConfig` |
+    | weapons | - | :class:`WeaponsConfig` (the missile) |
+    | sensors | - | :class:`SensorsConfig` |
+    | rules | - | :class:`RulesConfig` (rack, launch envelope, operational area) |
     """
 
     aircraft: tuple[AircraftConfig, ...]
@@ -103,6 +275,9 @@ class Scenario:
     odom_rate_hz: float = field(default=5.0, metadata=_range(0.1, 5.0))
     marker_rate_hz: float = field(default=1.0, metadata=_range(0.1, 5.0))
     limits: LimitsConfig = field(default_factory=LimitsConfig)
+    weapons: WeaponsConfig = field(default_factory=WeaponsConfig)
+    sensors: SensorsConfig = field(default_factory=SensorsConfig)
+    rules: RulesConfig = field(default_factory=RulesConfig)
 
     def __post_init__(self) -> None:
         names = [a.name for a in self.aircraft]

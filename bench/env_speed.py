@@ -1,0 +1,70 @@
+"""Training-env throughput vs raw JSBSim 12-frame stepping, side by side in one run.
+
+Raw: a bare ``FGFDMExec`` F-16 at 60 Hz, 12 ``run()`` calls per agent step, a constant command.
+Env: ``HeadingEnv.step`` with random actions, including resets (episodes end on PHP misses and
+crashes; the FDM is rebuilt at every reset for determinism). Target: env ≥ 0.8 × raw.
+
+    .venv/bin/python bench/env_speed.py [--steps 20000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import jsbsim
+import numpy as np
+
+from bvr_nodes.training.env import HeadingEnv
+
+
+def raw_steps_per_s(steps: int) -> float:
+    f = jsbsim.FGFDMExec(None)
+    f.set_debug_level(0)
+    f.load_model("f16")
+    f.set_dt(1 / 60)
+    f["ic/h-sl-ft"] = 20000
+    f["ic/vt-fps"] = 984.0
+    f.run_ic()
+    f["propulsion/set-running"] = -1
+    f["fcs/throttle-cmd-norm"] = 0.6
+    t = time.perf_counter()
+    for _ in range(steps):
+        for _ in range(12):
+            f.run()
+    return steps / (time.perf_counter() - t)
+
+
+def env_steps_per_s(steps: int) -> tuple[float, int]:
+    env = HeadingEnv()
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    actions = rng.uniform(-0.2, 0.2, (steps, 4)).astype(np.float32)
+    resets = 0
+    t = time.perf_counter()
+    for a in actions:
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+            resets += 1
+    return steps / (time.perf_counter() - t), resets
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--steps", type=int, default=20000)
+    p.add_argument("--repeats", type=int, default=3)
+    a = p.parse_args()
+    raws, envs = [], []
+    for _ in range(a.repeats):  # interleaved, so machine noise hits both alike
+        raws.append(raw_steps_per_s(a.steps))
+        sps, resets = env_steps_per_s(a.steps)
+        envs.append(sps)
+    raw, env = max(raws), max(envs)
+    print(f"raw JSBSim 12-frame steps/s: {raw:8.0f}")
+    print(f"HeadingEnv steps/s:          {env:8.0f}  ({resets} resets in {a.steps} steps)")
+    print(f"ratio env/raw:               {env / raw:8.2f}  (target >= 0.8)")
+
+
+if __name__ == "__main__":
+    main()

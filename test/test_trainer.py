@@ -10,11 +10,16 @@ from bvr_nodes.training.ppo import Args, train
 from bvr_nodes.training.train_actor import parse_args
 
 
+def _rows(run_dir):
+    with open(f"{run_dir}/progress.csv") as fh:
+        return list(csv.DictReader(fh))
+
+
 def test_short_run_resume_and_reload(tmp_path):
     args = Args(total_timesteps=1000, buffer_size=500, minibatch_size=250, num_envs=2,
                 vector="sync", out_dir=str(tmp_path), run_name="smoke", checkpoint_every=1)
     run_dir = train(args)
-    rows = list(csv.DictReader(open(f"{run_dir}/progress.csv")))
+    rows = _rows(run_dir)
     assert len(rows) == 2
     for row in rows:
         for k in ("pg_loss", "v_loss", "entropy", "approx_kl"):
@@ -22,7 +27,7 @@ def test_short_run_resume_and_reload(tmp_path):
     actor = load_actor(f"{run_dir}/actor.pt")
     # Resume: doubling the budget continues from update 3, not from scratch.
     train(Args(**{**args.__dict__, "total_timesteps": 2000}))
-    rows = list(csv.DictReader(open(f"{run_dir}/progress.csv")))
+    rows = _rows(run_dir)
     assert [int(r["update"]) for r in rows] == [1, 2, 3, 4]
     assert int(rows[-1]["global_step"]) == 2000
     again = load_actor(f"{run_dir}/actor.pt")

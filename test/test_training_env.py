@@ -41,12 +41,12 @@ def test_observation_layout_and_row():
 
 def test_php_poll_ends_episode_when_heading_missed():
     env = HeadingEnv(EnvConfig(poll_steps=10))
-    obs, info = env.reset(seed=1)
+    env.reset(seed=1)
     h0 = env.state.heading_rad
     env.set_target(h0 + math.pi, env.state.altitude_m, env.state.airspeed_mps)
     hold = np.array([0, 0, 0, 0.0], np.float32)
     for k in range(10):
-        obs, r, term, trunc, info = env.step(hold)
+        _obs, _r, term, trunc, info = env.step(hold)
     assert term and info.get("php_miss") and not trunc
 
 
@@ -65,7 +65,7 @@ def test_no_php_never_polls_and_truncates_at_max_steps():
     env.reset(seed=0)
     env.set_target(env.state.heading_rad + math.pi, env.state.altitude_m, env.state.airspeed_mps)
     for k in range(30):
-        _, _, term, trunc, info = env.step(np.zeros(4, np.float32))
+        _, _, term, trunc, _info = env.step(np.zeros(4, np.float32))
         assert not term
     assert trunc
 

@@ -37,6 +37,7 @@ The 13 variables of :mod:`bvr_nodes.core.observation` (its docstring has the tab
 from __future__ import annotations
 
 import math
+import typing
 from dataclasses import dataclass, field
 
 import gymnasium as gym
@@ -120,7 +121,7 @@ def step_reward(state: AircraftState, heading_rad: float, altitude_m: float, spe
 class HeadingEnv(gym.Env):
     """See module docstring."""
 
-    metadata = {"render_modes": []}
+    metadata: typing.ClassVar[dict] = {"render_modes": []}
 
     def __init__(self, config: EnvConfig | None = None) -> None:
         self.config = config or EnvConfig()

@@ -153,7 +153,7 @@ def train(args: Args) -> str:
 
     csv_path = os.path.join(run_dir, "progress.csv")
     new_csv = not os.path.isfile(csv_path)
-    csv_fh = open(csv_path, "a", newline="", encoding="utf-8")
+    csv_fh = open(csv_path, "a", newline="", encoding="utf-8")  # noqa: SIM115 (closed at the end)
     fields = ["update", "global_step", "wall_s", "sps", "lr", "episodes", "ep_return",
               "ep_length", "php_hits_per_episode", "crash_rate", "php_miss_rate", "pg_loss",
               "v_loss", "entropy", "approx_kl", "clipfrac"]

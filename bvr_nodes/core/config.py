@@ -96,6 +96,7 @@ class WeaponsConfig:
     | nav_constant | - | proportional-navigation gain N |
     | seeker_range_m | m | active seeker acquisition range; also the range-to-go at which it switches on |
     | seeker_gimbal_deg | deg | seeker look-angle limit from the missile's velocity vector |
+    | seeker_search_deg | deg | acquisition cone half-angle about the expected target direction |
     | fuze_radius_m | m | proximity-fuze / lethal radius |
     | arm_time_s | s | fuze safe-arm delay after launch |
     | max_flight_time_s | s | miss when exceeded (guidance battery / thermal batteries) |
@@ -135,6 +136,11 @@ class WeaponsConfig:
     seeker_range_m: float = field(default=15000.0, metadata=_range(100.0, 100000.0))
     # Typical radar-seeker gimbal limits in open design texts are +-40..70 deg.
     seeker_gimbal_deg: float = field(default=60.0, metadata=_range(1.0, 90.0))
+    # The seeker searches a small volume about where the datalink / its own memory puts the
+    # target (a narrow beam cannot search the whole gimbal range in time). Not public; 20 deg
+    # is a rationale: wide enough for radar and midcourse errors, narrow enough that a stale
+    # aim point (lost datalink, manoeuvring target) leaves the target outside.
+    seeker_search_deg: float = field(default=20.0, metadata=_range(1.0, 90.0))
     # ~20 kg blast-fragmentation warhead (Wikipedia: 18-22.7 kg); ~15 m lethal radius assumed.
     fuze_radius_m: float = field(default=15.0, metadata=_range(0.5, 500.0))
     # Safe-arm delay so the fuze cannot fire on the launcher (rationale, ~1 s).
@@ -143,8 +149,8 @@ class WeaponsConfig:
     max_flight_time_s: float = field(default=120.0, metadata=_range(1.0, 1000.0))
     # Rationale: below ~Mach 0.8 a coasting AAM has no manoeuvre margin left.
     min_speed_mps: float = field(default=250.0, metadata=_range(0.0, 2000.0))
-    # 3 JSBSim frames per missile step (20 Hz); see bvr_nodes.core.missile for the accuracy test.
-    substeps: int = field(default=4, metadata={"choices": (1, 2, 3, 4, 6, 12)})
+    # 6 JSBSim frames per missile step (10 Hz); accuracy against the 60 Hz reference: missile.py.
+    substeps: int = field(default=2, metadata={"choices": (1, 2, 3, 4, 6, 12)})
 
     def __post_init__(self) -> None:
         if len(self.drag_mach) != len(self.drag_cd0) or len(self.drag_mach) < 2:

@@ -20,10 +20,14 @@ Guidance phases (what the aim point is):
 | ``datalink`` | launcher still tracks the target | launcher's radar track predicted to now / its velocity |
 | ``memory`` | launcher lost the track (or died) | last datalinked target position / zero |
 | ``search`` | range-to-go <= seeker range, no lock yet | as ``datalink`` or ``memory`` |
-| ``terminal`` | seeker locked (target inside seeker range and gimbal) | the target itself |
+| ``terminal`` | seeker locked | the target itself |
 
 The seeker switches on when the missile's own estimate of range-to-go (to its aim point)
-falls below ``seeker_range_m``. Misses (``miss`` events, ``reason``):
+falls below ``seeker_range_m``. It locks when the target is inside seeker range, inside the
+gimbal limit from the velocity vector and inside the search cone (``seeker_search_deg``)
+about the direction of the aim point; once locked it tracks within range and gimbal. In
+``memory`` the aim point is the last known position, not extrapolated: a target that
+manoeuvres or crosses after the datalink is lost ends up outside the search cone. Misses (``miss`` events, ``reason``):
 
 | reason | when |
 | --- | --- |
@@ -213,6 +217,7 @@ class MissileBank:
         self._cd_mach = np.asarray(cfg.drag_mach, dtype=float)
         self._cd0 = np.asarray(cfg.drag_cd0, dtype=float)
         self._cos_gimbal = math.cos(math.radians(cfg.seeker_gimbal_deg))
+        self._cos_search = math.cos(math.radians(cfg.seeker_search_deg))
         # Substep fractions of the step, shaped for broadcasting, for each allowed substep count.
         self._nodes_s, self._imp_s, self._mid_s = {}, {}, {}
         for k in (1, 2, 3, 4, 6, 12):
@@ -253,6 +258,7 @@ class MissileBank:
         for name in _SCALAR:
             setattr(self, name, np.zeros(0, dtype=_DTYPE.get(name, float)))
         self._n_locked = 0
+        self._n_seeker_on = 0
         self._all_supported = True
         self._last_launch_s = -math.inf
 
@@ -291,6 +297,7 @@ class MissileBank:
         for name in _SCALAR:
             setattr(self, name, getattr(self, name)[keep])
         self._n_locked = int(np.count_nonzero(self.locked))
+        self._n_seeker_on = int(np.count_nonzero(self.seeker_on))
         self._all_supported = bool(self.supported.all())
 
     def mass_kg(self, time_s: float) -> np.ndarray:
@@ -459,19 +466,29 @@ class MissileBank:
         """Seeker switching, lock, and the end of flight (hit or miss), at the end of a step.
 
         ``alt`` is the mid-step altitude (the ground test needs no better), ``to_aim`` and
-        ``los`` the vectors to the aim point and to the target at the end of the step.
+        ``los`` the vectors to the aim point and to the target at the end of the step. Tests
+        that can only matter in some phase are skipped while no missile is in it (the common
+        case costs about ten array operations).
         """
         cfg, j3 = self.cfg, _J3
         own, tgt = self.owner, self.target
         rs2 = cfg.seeker_range_m * cfg.seeker_range_m
-        # Inside the seeker cone: range, and look angle from the velocity within the gimbal.
-        look = np.dot(j3, los * v)[0]
-        in_fov = (rt2 <= rs2) & (look >= self._cos_gimbal * np.sqrt(rt2) * speed) & t_alive
         locked, seeker_on = self.locked, self.seeker_on
-        turn_on = (np.dot(j3, to_aim * to_aim)[0] <= rs2) & ~seeker_on
-        seeker_on = seeker_on | turn_on
-        acquire = seeker_on & ~locked & in_fov
-        if np.count_nonzero(turn_on | acquire):
+        all_alive = bool(t_alive.all())
+        turn_on = np.dot(j3, to_aim * to_aim)[0] <= rs2
+        if self._n_seeker_on:
+            turn_on &= ~seeker_on
+        n_turn_on = np.count_nonzero(turn_on)
+        in_fov = None
+        if n_turn_on or self._n_seeker_on:
+            # Inside the seeker cone: range, and look angle from the velocity within the gimbal.
+            look = np.dot(j3, los * v)[0]
+            in_fov = (rt2 <= rs2) & (look >= self._cos_gimbal * np.sqrt(rt2) * speed) & t_alive
+            seeker_on = seeker_on | turn_on
+            # Acquisition also needs the target inside the search cone about the aim point.
+            ta = np.sqrt(np.dot(j3, to_aim * to_aim)[0] * rt2)
+            acquire = seeker_on & ~locked & in_fov & (
+                np.dot(j3, los * to_aim)[0] >= self._cos_search * ta)
             for i in np.flatnonzero(turn_on | acquire):
                 detail = {"time_of_flight_s": _r(tof1[i]), "range_m": _r(math.sqrt(rt2[i]), 1)}
                 if turn_on[i]:
@@ -482,23 +499,23 @@ class MissileBank:
                                                int(tgt[i]), detail))
             self.seeker_on = seeker_on
             self.locked = locked | acquire
+            self._n_seeker_on = int(np.count_nonzero(seeker_on))
             self._n_locked = int(np.count_nonzero(self.locked))
 
-        # Outcomes, the first matching reason wins.
-        searching = seeker_on & ~self.locked
-        if np.count_nonzero(searching):
-            searching &= np.dot(j3, to_aim * v)[0] < 0.0  # aim point now behind the missile
-        reasons = (
-            ("target lost", ~t_alive),
-            ("ground", alt < 0.0),
-            ("seeker lost target", locked & ~in_fov),
-            ("seeker found no target", searching),
-            ("speed floor", (speed < cfg.min_speed_mps) & (tof1 > self.burn_time_s)),
-            ("time of flight", tof1 >= cfg.max_flight_time_s),
-        )
-        ended = reasons[0][1] if hit is None else hit | reasons[0][1]
-        for _, mask in reasons[1:]:
-            ended = ended | mask
+        # End of flight. The common tests first; phase-specific ones only when they can apply.
+        ended = (alt < 0.0) | (tof1 >= cfg.max_flight_time_s) | (
+            (speed < cfg.min_speed_mps) & (tof1 > self.burn_time_s))
+        if hit is not None:
+            ended |= hit
+        if not all_alive:
+            ended |= ~t_alive
+        lost = searching = None
+        if in_fov is not None:
+            lost = locked & ~in_fov
+            searching = seeker_on & ~self.locked
+            if np.count_nonzero(searching):
+                searching &= np.dot(j3, to_aim * v)[0] < 0.0  # aim point now behind us
+            ended |= lost | searching
         if not np.count_nonzero(ended):
             return events
         for i in np.flatnonzero(ended):
@@ -508,9 +525,21 @@ class MissileBank:
             if hit is not None and hit[i]:
                 events.append(MissileEvent("hit", int(self.ids[i]), int(own[i]), int(tgt[i]),
                                            detail))
+                continue
+            # The first matching reason wins (module table order).
+            if not t_alive[i]:
+                reason = "target lost"
+            elif alt[i] < 0.0:
+                reason = "ground"
+            elif lost is not None and lost[i]:
+                reason = "seeker lost target"
+            elif searching is not None and searching[i]:
+                reason = "seeker found no target"
+            elif tof1[i] >= cfg.max_flight_time_s and speed[i] >= cfg.min_speed_mps:
+                reason = "time of flight"
             else:
-                reason = next(name for name, mask in reasons if mask[i])
-                events.append(MissileEvent("miss", int(self.ids[i]), int(own[i]), int(tgt[i]),
-                                           {"reason": reason, **detail}))
+                reason = "speed floor"
+            events.append(MissileEvent("miss", int(self.ids[i]), int(own[i]), int(tgt[i]),
+                                       {"reason": reason, **detail}))
         self._remove(ended)
         return events

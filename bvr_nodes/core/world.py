@@ -1,8 +1,31 @@
-"""The world: several aircraft stepped together at 60 Hz, 12 frames per 0.2 s agent step.
+"""The world: aircraft and missiles stepped together, 12 JSBSim frames (60 Hz) per 0.2 s step.
 
-After every agent step each live aircraft is checked against the scenario's
-:class:`~bvr_nodes.core.config.LimitsConfig`; a violation removes it with a reason and an
-event. Checks only report; :meth:`World.step` is the one place that changes state.
+One :meth:`World.step` (the one place that changes state):
+
+| order | what | module |
+| --- | --- | --- |
+| 1 | trigger pulls become launches if the rules allow (track, envelope, rack, interval) | :mod:`~bvr_nodes.core.engagement` |
+| 2 | commands applied, every live aircraft advanced 12 frames | :mod:`~bvr_nodes.core.aircraft` |
+| 3 | crash checks against :class:`~bvr_nodes.core.config.LimitsConfig` -> ``operator error`` | :func:`limit_violation` |
+| 4 | every missile advanced over the same 0.2 s (vectorised), fuze, seeker, misses | :mod:`~bvr_nodes.core.missile` |
+| 5 | hits -> ``destroyed``; operational-area boundary -> ``out of area`` | :mod:`~bvr_nodes.core.engagement` |
+| 6 | every aircraft's sensor report for the new time | :mod:`~bvr_nodes.core.sensors` |
+| 7 | outcome, once decided | :func:`~bvr_nodes.core.engagement.decide_outcome` |
+
+Event kinds in :attr:`World.events` (``Event.aircraft`` is the aircraft concerned; for missile
+events the launcher, with ``target`` and ``missile_id`` in ``detail``):
+
+| kind | detail |
+| --- | --- |
+| ``launch`` | missile_id, target, range_m (radar), missiles_left |
+| ``launch_denied`` | reason (on the trigger's rising edge only) |
+| ``datalink_lost`` / ``datalink_resumed`` | missile_id, target, time_of_flight_s |
+| ``seeker_active`` / ``seeker_lock`` | missile_id, target, time_of_flight_s, range_m, locked |
+| ``hit`` | missile_id, target, time_of_flight_s, miss_distance_m, max_mach, speed_mps |
+| ``miss`` | missile_id, target, reason (see :mod:`~bvr_nodes.core.missile`), ... |
+| ``crash`` | reason, status (``operator error``) |
+| ``out_of_area`` | east_m, north_m, status |
+| ``outcome`` | result (coalition -> win/loss/draw), reason, status (aircraft -> status) |
 """
 
 from __future__ import annotations
@@ -10,7 +33,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from bvr_nodes.core import frames
+import numpy as np
+
+from bvr_nodes.core import engagement, frames, sensors
 from bvr_nodes.core.aircraft import (
     AGENT_DT_S,
     FRAMES_PER_STEP,
@@ -20,6 +45,8 @@ from bvr_nodes.core.aircraft import (
     InitialConditions,
 )
 from bvr_nodes.core.config import ConfigError, LimitsConfig, Scenario
+from bvr_nodes.core.missile import MissileBank, MissileState
+from bvr_nodes.core.sensors import RadarTrack, SensorReport
 
 
 def limit_violation(state: AircraftState, limits: LimitsConfig) -> str | None:
@@ -55,10 +82,12 @@ class Event:
 
 
 class World:
-    """Aircraft of a scenario, stepped in lockstep.
+    """Aircraft and missiles of a scenario, stepped in lockstep.
 
     ``states`` always holds the last state of every aircraft (dead ones keep their last state);
-    ``alive`` says which are still flying; ``events`` is the log of the whole run.
+    ``alive`` says which are still flying; ``status`` why not (:mod:`engagement` table);
+    ``events`` is the log of the whole run; ``outcome`` is ``None`` until decided, then
+    coalition -> ``win`` / ``loss`` / ``draw``.
     """
 
     def __init__(self, scenario: Scenario) -> None:
@@ -71,9 +100,16 @@ class World:
                 self.aircraft[ac.name] = Aircraft(ac.model, self.plane)
             except ValueError as exc:
                 raise ConfigError(f"aircraft[{i}].model: {exc}") from exc
+        self.names = [ac.name for ac in scenario.aircraft]
+        self.coalition = {ac.name: ac.coalition for ac in scenario.aircraft}
+        self._index = {n: i for i, n in enumerate(self.names)}
         self.states: dict[str, AircraftState] = {}
         self.alive: dict[str, bool] = {}
+        self.status: dict[str, str] = {}
+        self.missiles_left: dict[str, int] = {}
         self.events: list[Event] = []
+        self.outcome: dict[str, str] | None = None
+        self.bank = MissileBank(scenario.weapons)
         self.step_count = 0
         self.reset()
 
@@ -82,22 +118,57 @@ class World:
         return self.step_count * AGENT_DT_S
 
     def reset(self) -> dict[str, AircraftState]:
-        """Every aircraft back to its scenario initial conditions, trimmed."""
+        """Every aircraft back to its scenario initial conditions, trimmed; no missiles."""
         self.events.clear()
         self.step_count = 0
-        for ac in self.scenario.aircraft:
+        self.outcome = None
+        self.bank.clear()
+        self.rng = np.random.default_rng(self.scenario.seed)
+        self._next_missile_id = 1
+        self._last_launch_s = {n: -math.inf for n in self.names}
+        self._trigger = dict.fromkeys(self.names, False)
+        self._outside_since: dict[str, float | None] = dict.fromkeys(self.names)
+        rules = self.scenario.rules
+        for i, ac in enumerate(self.scenario.aircraft):
             ic = InitialConditions(ac.lat_deg, ac.lon_deg, ac.altitude_m,
                                    math.radians(ac.heading_deg) % (2 * math.pi), ac.speed_mps)
-            self.states[ac.name] = self.aircraft[ac.name].reset(ic)
+            state = self.aircraft[ac.name].reset(ic)
+            if not engagement.inside_area(state.east_m, state.north_m, rules):
+                raise ConfigError(f"aircraft[{i}]: starts outside the operational area "
+                                  f"(rules.area_shape={rules.area_shape})")
+            self.states[ac.name] = state
             self.alive[ac.name] = True
+            self.status[ac.name] = engagement.ALIVE
+            self.missiles_left[ac.name] = rules.missiles_per_aircraft
+        self._alive_arr = np.ones(len(self.names), dtype=bool)
+        self._pos = self._positions()
+        self._update_sensors()
         return dict(self.states)
 
-    def step(self, commands: dict[str, Command] | None = None) -> list[Event]:
-        """Advance one agent step (12 frames). Missing commands hold the previous one.
+    # ------------------------------------------------------------------ queries
+    def sensor_report(self, name: str) -> SensorReport:
+        """What ``name``'s own sensors know now (computed once per step; see :mod:`sensors`)."""
+        return self._reports[name]
 
+    @property
+    def missiles(self) -> list[MissileState]:
+        """Missiles in flight now (a snapshot, for export and markers)."""
+        return self.bank.snapshot(self.time_s, self.names)
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, commands: dict[str, Command] | None = None,
+             fire: dict[str, bool] | None = None) -> list[Event]:
+        """Advance one agent step (12 frames); see the module table for the order.
+
+        ``commands``: missing aircraft hold their previous command. ``fire``: trigger pulled
+        this step (``<ac>/control`` buttons[0]); the rules decide whether a missile leaves.
         Returns the events of this step (also appended to :attr:`events`).
         """
         commands = commands or {}
+        t0 = self.time_s
+        new_events: list[Event] = []
+        if fire:
+            self._launches(t0, fire, new_events)
         live = [(n, a) for n, a in self.aircraft.items() if self.alive[n]]
         for name, ac in live:
             cmd = commands.get(name)
@@ -106,14 +177,168 @@ class World:
         for name, ac in live:
             ac.advance(FRAMES_PER_STEP)
         self.step_count += 1
-        new_events: list[Event] = []
+        t1 = self.time_s
         limits = self.scenario.limits
         for name, ac in live:
             state = ac.read_state()
             self.states[name] = state
             reason = limit_violation(state, limits)
             if reason is not None:
-                self.alive[name] = False
-                new_events.append(Event(self.time_s, "crash", name, {"reason": reason}))
+                self._remove(name, engagement.OPERATOR_ERROR)
+                new_events.append(Event(t1, "crash", name,
+                                        {"reason": reason, "status": engagement.OPERATOR_ERROR}))
+        pos0, self._pos = self._pos, self._positions()
+        if self.bank.n:
+            self._missiles(t0, np.stack([pos0, self._pos]), new_events)
+        self._boundary(t1, new_events)
+        self._update_sensors()
+        if self.outcome is None:
+            self._decide(t1, new_events)
         self.events.extend(new_events)
         return new_events
+
+    def _positions(self) -> np.ndarray:
+        return np.array([[s.east_m, s.north_m, s.up_m] for s in self.states.values()]).T
+
+    def _remove(self, name: str, status: str) -> None:
+        self.alive[name] = False
+        self.status[name] = status
+        self._alive_arr[self._index[name]] = False
+
+    def _launches(self, t0: float, fire: dict[str, bool], out: list[Event]) -> None:
+        for name, pulled in fire.items():
+            edge = bool(pulled) and not self._trigger.get(name, False)
+            self._trigger[name] = bool(pulled)
+            if not pulled or name not in self._index:
+                continue
+            why = self._launch_refusal(name, t0)
+            if why is not None:
+                if edge:
+                    out.append(Event(t0, "launch_denied", name, {"reason": why}))
+                continue
+            track = self._tracks[name]
+            s = self.states[name]
+            mid = self._next_missile_id
+            self._next_missile_id += 1
+            self.missiles_left[name] -= 1
+            self._last_launch_s[name] = t0
+            self.bank.launch(
+                mid, self._index[name], self._index[track.target], t0,
+                np.array([s.east_m, s.north_m, s.up_m]),
+                np.array([s.v_east_mps, s.v_north_mps, s.v_up_mps]),
+                np.array([track.east_m, track.north_m, track.up_m]),
+                np.array([track.v_east_mps, track.v_north_mps, track.v_up_mps]))
+            out.append(Event(t0, "launch", name, {
+                "missile_id": mid, "target": track.target, "range_m": round(track.range_m, 1),
+                "missiles_left": self.missiles_left[name]}))
+        if any(n not in self._index for n in fire):
+            unknown = sorted(n for n in fire if n not in self._index)
+            raise KeyError(f"fire: unknown aircraft {unknown}")
+
+    def _launch_refusal(self, name: str, t0: float) -> str | None:
+        """Why a trigger pull of ``name`` now launches nothing, or ``None`` if it launches."""
+        if not self.alive[name]:
+            return "aircraft is out of the fight"
+        if self.missiles_left[name] <= 0:
+            return "no missiles left"
+        if t0 - self._last_launch_s[name] < self.scenario.rules.min_launch_interval_s - 1e-9:
+            return "launch interval"
+        track = self._tracks[name]
+        if track is None:
+            return "no radar track"
+        if not engagement.in_launch_envelope(self.states[name], track, self.scenario.rules):
+            return "outside launch envelope"
+        return None
+
+    def _missiles(self, t0: float, pos: np.ndarray, out: list[Event]) -> None:
+        """Advance the missiles over the step just flown by the aircraft (positions ``pos``)."""
+        ev = self.bank.step(t0, AGENT_DT_S, pos, self._alive_arr, self._track_of, self._track_pv)
+        t1 = self.time_s
+        for e in ev:
+            owner, target = self.names[e.owner], self.names[e.target]
+            out.append(Event(t1, e.kind, owner, {"missile_id": e.missile_id, "target": target,
+                                                  **e.detail}))
+            if e.kind == "hit" and self.alive[target]:
+                self._remove(target, engagement.DESTROYED)
+
+    def _boundary(self, t1: float, out: list[Event]) -> None:
+        rules = self.scenario.rules
+        for name, s in self.states.items():
+            if not self.alive[name]:
+                continue
+            if engagement.inside_area(s.east_m, s.north_m, rules):
+                self._outside_since[name] = None
+                continue
+            since = self._outside_since[name]
+            if since is None:
+                since = self._outside_since[name] = t1
+            if t1 - since >= rules.out_of_area_grace_s - 1e-9:
+                self._remove(name, engagement.OUT_OF_AREA)
+                out.append(Event(t1, "out_of_area", name, {
+                    "east_m": round(s.east_m, 1), "north_m": round(s.north_m, 1),
+                    "status": engagement.OUT_OF_AREA}))
+
+    def _update_sensors(self) -> None:
+        """Radar tracks and the sensor report of every aircraft for the current time.
+
+        Also fills the arrays the missiles' datalink reads at the next step: which aircraft
+        each one tracks and that track's position and velocity.
+        """
+        cfg, rules, t = self.scenario.sensors, self.scenario.rules, self.time_s
+        bank = self.bank
+        self._tracks: dict[str, RadarTrack | None] = {}
+        self._reports: dict[str, SensorReport] = {}
+        self._track_of = np.full(len(self.names), -1, dtype=np.intp)
+        self._track_pv = np.zeros((6, len(self.names)))
+        seekers = bank.n and bool(np.count_nonzero(bank.seeker_on))
+        unlocked = bank.n and bool(np.count_nonzero(~bank.locked))
+        for i, name in enumerate(self.names):
+            own = self.states[name]
+            track = None
+            if self.alive[name]:
+                # Track the nearest opponent inside the radar's limits.
+                for other in self.names:
+                    if self.coalition[other] == self.coalition[name] or not self.alive[other]:
+                        continue
+                    tr = sensors.radar_track(own, self.states[other], other, cfg, self.rng)
+                    if tr is not None and (track is None or tr.range_m < track.range_m):
+                        track = tr
+            self._tracks[name] = track
+            if track is not None:
+                self._track_of[i] = self._index[track.target]
+                self._track_pv[:, i] = (track.east_m, track.north_m, track.up_m,
+                                        track.v_east_mps, track.v_north_mps, track.v_up_mps)
+            mwr = guided = math.nan
+            supporting = False
+            if seekers:
+                # The warning receiver hears seekers that illuminate this aircraft.
+                aimed = bank.seeker_on & (bank.target == i)
+                if np.count_nonzero(aimed):
+                    mwr = sensors.nearest_bearing(own, bank.p[:, aimed], cfg.mwr_range_m)
+            if unlocked and self.alive[name]:
+                needs = np.flatnonzero((bank.owner == i) & ~bank.locked)
+                if needs.size:
+                    supporting = True
+                    k = int(needs[0])  # the oldest: launches are appended in order
+                    guided = frames.bearing_of_enu_vector(float(bank.p[0, k] - own.east_m),
+                                                          float(bank.p[1, k] - own.north_m))
+            cue = track is not None and self._launch_refusal(name, t) is None
+            self._reports[name] = sensors.build_report(
+                t, own, track, mwr, guided, supporting,
+                engagement.inside_area(own.east_m, own.north_m, rules), cue,
+                self.missiles_left[name])
+
+    def _decide(self, t1: float, out: list[Event]) -> None:
+        if self._alive_arr.all() and t1 < self.scenario.max_time_s - 1e-9:
+            return  # nobody is out and there is time left: nothing to decide
+        in_flight: dict[str, int] = {}
+        for i in self.bank.owner:
+            side = self.coalition[self.names[int(i)]]
+            in_flight[side] = in_flight.get(side, 0) + 1
+        decided = engagement.decide_outcome(self.status, self.coalition, in_flight, t1,
+                                            self.scenario.max_time_s)
+        if decided is None:
+            return
+        self.outcome, reason = decided
+        out.append(Event(t1, "outcome", "", {"result": dict(self.outcome), "reason": reason,
+                                             "status": dict(self.status)}))

@@ -1,0 +1,167 @@
+"""Engagement rules: launch envelope, operational area, aircraft status and the outcome.
+
+The world calls these pure functions; they only report, never change state.
+
+Aircraft status (``World.status``):
+
+| status | how | counts as |
+| --- | --- | --- |
+| ``alive`` | still in the fight | - |
+| ``destroyed`` | a missile's fuze fired within its lethal radius | engagement loss (paper Table 5) |
+| ``operator error`` | crashed: left the flight envelope (:func:`~bvr_nodes.core.world.limit_violation`) | operator-error loss (paper Table 5) |
+| ``out of area`` | outside the operational area longer than ``rules.out_of_area_grace_s`` | loss |
+
+Outcome (``World.outcome``, per coalition ``win`` / ``loss`` / ``draw``), decided once:
+
+| situation | result |
+| --- | --- |
+| one side has no aircraft in the fight and none of its missiles in flight | that side loses, the other wins |
+| both sides are out (mutual kill, double crash) | draw |
+| ``max_time_s`` reached | sides with no aircraft left lose; if several sides still fly, draw |
+
+A side that is out but still has missiles in flight waits for them: they may still trade.
+"""
+
+from __future__ import annotations
+
+import math
+
+from bvr_nodes.core.aircraft import AircraftState, Command
+from bvr_nodes.core.config import RulesConfig
+from bvr_nodes.core.frames import wrap_pi
+from bvr_nodes.core.sensors import RadarTrack, SensorReport
+
+ALIVE = "alive"
+DESTROYED = "destroyed"
+OPERATOR_ERROR = "operator error"
+OUT_OF_AREA = "out of area"
+
+
+def launch_range_max_m(aspect_rad: float, altitude_m: float, rules: RulesConfig) -> float:
+    """R_max of the launch envelope (formula in :class:`~bvr_nodes.core.config.RulesConfig`).
+
+    ``aspect_rad``: 0 when the target's nose points at the shooter, pi when it shows its tail.
+    """
+    c = (1.0 + math.cos(aspect_rad)) / 2.0
+    r = rules.launch_range_tail_m + (rules.launch_range_head_on_m - rules.launch_range_tail_m) * c
+    f = rules.envelope_sea_level_factor
+    scale = f + (1.0 - f) * min(max(altitude_m, 0.0) / rules.envelope_reference_altitude_m, 1.0)
+    return r * scale
+
+
+def target_aspect_rad(own: AircraftState, track: RadarTrack) -> float:
+    """Aspect angle of the tracked target: angle between its velocity and the line to us."""
+    de, dn = own.east_m - track.east_m, own.north_m - track.north_m
+    du = own.up_m - track.up_m
+    ve, vn, vu = track.v_east_mps, track.v_north_mps, track.v_up_mps
+    den = math.sqrt((de * de + dn * dn + du * du) * (ve * ve + vn * vn + vu * vu))
+    if den <= 0.0:
+        return math.pi / 2.0  # a hovering target has no aspect; treat it as beam
+    return math.acos(max(-1.0, min(1.0, (de * ve + dn * vn + du * vu) / den)))
+
+
+def in_launch_envelope(own: AircraftState, track: RadarTrack | None, rules: RulesConfig) -> bool:
+    """Whether a missile launched now at ``track`` is inside the envelope (uses the track only)."""
+    if track is None:
+        return False
+    if track.off_boresight_rad > math.radians(rules.launch_off_boresight_deg):
+        return False
+    r_max = launch_range_max_m(target_aspect_rad(own, track), own.altitude_m, rules)
+    return rules.launch_range_min_m <= track.range_m <= r_max
+
+
+def inside_area(east_m: float, north_m: float, rules: RulesConfig) -> bool:
+    """Whether an ENU position lies inside the operational area (circle or box about the origin)."""
+    if rules.area_shape == "circle":
+        return east_m * east_m + north_m * north_m <= rules.area_radius_m * rules.area_radius_m
+    return abs(east_m) <= rules.area_half_east_m and abs(north_m) <= rules.area_half_north_m
+
+
+def decide_outcome(status: dict[str, str], coalition: dict[str, str],
+                   missiles_in_flight: dict[str, int], time_s: float,
+                   max_time_s: float) -> tuple[dict[str, str], str] | None:
+    """The outcome per coalition and its reason, or ``None`` while undecided (module table).
+
+    ``missiles_in_flight`` counts missiles in flight per coalition.
+    """
+    sides = sorted(set(coalition.values()))
+    flying = {s: any(status[n] == ALIVE for n in status if coalition[n] == s) for s in sides}
+    out = [s for s in sides if not flying[s]]
+    timeout = time_s >= max_time_s - 1e-9
+    if not out and not timeout:
+        return None
+    pending = [s for s in out if missiles_in_flight.get(s, 0) > 0]
+    if pending and not timeout:
+        return None
+    still = [s for s in sides if flying[s]]
+    if len(still) == 1 and len(sides) > 1:
+        result = {s: "win" if s in still else "loss" for s in sides}
+        lost = ", ".join(f"{n} {status[n]}" for n in sorted(status) if status[n] != ALIVE)
+        reason = f"{still[0]} wins: {lost}"
+    elif not still:
+        result = {s: "loss" if len(sides) == 1 else "draw" for s in sides}
+        reason = "no aircraft left"
+    else:
+        result = {s: "draw" for s in sides}
+        reason = "timeout"
+    if timeout and still and reason != "timeout":
+        reason += " (at timeout)"
+    return result, reason
+
+
+# --------------------------------------------------------------------------- scripted pilot
+def _clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else min(x, hi)
+
+
+def hold_command(state: AircraftState, bearing_rad: float, altitude_m: float, speed_mps: float,
+                 bank_max_rad: float = math.radians(80.0), g_max: float = 6.0) -> Command:
+    """Stick and throttle that fly an F-16 to a compass bearing, altitude and true airspeed.
+
+    A bank-to-turn PD law on JSBSim's fly-by-wire stick: bank proportional to heading error
+    (up to ``bank_max_rad``), stick back for the load factor that holds the flight-path angle
+    in that bank (up to ``g_max``), throttle on airspeed (afterburner above 0.5). It exists so
+    that tests, the bench and the ACMI demo can fly engagements without the trained actor.
+    """
+    e = wrap_pi(bearing_rad - state.heading_rad)
+    phi_d = _clip(3.0 * e, -bank_max_rad, bank_max_rad)
+    aileron = _clip(3.0 * (phi_d - state.roll_rad) - 0.8 * state.p_radps, -1.0, 1.0)
+    gamma_d = _clip(0.003 * (altitude_m - state.altitude_m), -0.3, 0.3)
+    gamma = math.asin(_clip(state.v_up_mps / max(state.airspeed_mps, 1.0), -1.0, 1.0))
+    nz_d = _clip((math.cos(gamma) + 8.0 * (gamma_d - gamma)) / max(math.cos(state.roll_rad), 0.15),
+                 -2.0, g_max)
+    elevator = _clip(0.12 * (nz_d - 1.0) + 0.25 * (nz_d - state.load_factor_g), -1.0, 1.0)
+    throttle = _clip(0.5 + 0.02 * (speed_mps - state.airspeed_mps), 0.0, 1.0)
+    return Command(aileron=aileron, elevator=elevator, rudder=0.0, throttle=throttle)
+
+
+class ScriptedPilot:
+    """A simple BVR script flown from own state and own sensors only (never the opponent's truth).
+
+    | situation | does |
+    | --- | --- |
+    | missile warning (W) | turns tail on the warned missile's bearing, full afterburner |
+    | own missile needs support (G) | keeps the target 40 deg off the nose (offset guidance) |
+    | radar track (S) | points at the track; on the launch cue (L) fires one missile at a time |
+    | nothing | holds the initial heading |
+
+    ``command(state, report) -> (Command, fire)``.
+    """
+
+    def __init__(self, heading_rad: float, altitude_m: float, speed_mps: float = 270.0,
+                 offset_rad: float = math.radians(40.0)) -> None:
+        self.heading_rad, self.altitude_m, self.speed_mps = heading_rad, altitude_m, speed_mps
+        self.offset_rad = offset_rad
+
+    def command(self, state: AircraftState, report: SensorReport) -> tuple[Command, bool]:
+        if report.mwr_warning:
+            away = (report.missile_bearing_rad + math.pi) % (2.0 * math.pi)
+            return hold_command(state, away, self.altitude_m, 400.0), False
+        if report.radar_track:
+            bearing = report.target_bearing_rad
+            if report.datalink_active:
+                side = 1.0 if wrap_pi(state.heading_rad - bearing) >= 0.0 else -1.0
+                bearing = bearing + side * self.offset_rad
+                return hold_command(state, bearing, self.altitude_m, self.speed_mps), False
+            return hold_command(state, bearing, self.altitude_m, self.speed_mps), report.launch_cue
+        return hold_command(state, self.heading_rad, self.altitude_m, self.speed_mps), False

@@ -1,0 +1,40 @@
+"""Named QoS profiles of the bvr_nodes graph: one constant per kind of topic.
+
+Publishers and subscribers of a topic import the same constant, so that they always match.
+
+| constant | reliability | durability | history | topics |
+| --- | --- | --- | --- | --- |
+| ``CLOCK_QOS`` | reliable | volatile | keep last 10 | ``/clock`` (a reliable writer also serves rclpy's best-effort ``use_sim_time`` reader) |
+| ``STATE_QOS`` | reliable | volatile | keep last 10 | ``<ac>/odom``, ``<ac>/state``, ``<ac>/sensors`` |
+| ``CHAIN_QOS`` | reliable | volatile | keep last 10 | ``<ac>/situation``, ``<ac>/setpoint``, ``<ac>/tactic`` |
+| ``CONTROL_QOS`` | reliable | volatile | keep last 10 | ``<ac>/control`` |
+| ``EVENTS_QOS`` | reliable | transient local | keep last 1000 | ``/engagement/events`` (a late joiner still gets ``start``) |
+| ``MARKER_QOS`` | reliable | volatile | keep last 10 | ``/visualization/markers`` |
+| ``STATS_QOS`` | reliable | transient local | keep last 1 | ``/simulator/stats`` (latest counters for a late joiner) |
+
+Every profile is reliable because lockstep must not lose a step; a transient-local
+publisher also serves volatile subscribers, the reverse does not connect.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+
+def _profile(depth: int, transient_local: bool = False) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient_local
+        else DurabilityPolicy.VOLATILE,
+    )
+
+
+CLOCK_QOS = _profile(10)
+STATE_QOS = _profile(10)
+CHAIN_QOS = _profile(10)
+CONTROL_QOS = _profile(10)
+EVENTS_QOS = _profile(1000, transient_local=True)
+MARKER_QOS = _profile(10)
+STATS_QOS = _profile(1, transient_local=True)

@@ -1,0 +1,418 @@
+"""simulator_node: the core :class:`~bvr_nodes.core.world.World` (JSBSim, 60 Hz) as a ROS 2 node.
+
+The node owns one World, converts its states to messages and commands from messages
+(:mod:`bvr_nodes.nodes.convert`) and paces it; everything that simulates lives in the core.
+
+Topics (``<ac>`` is each aircraft's ``name`` in the scenario, e.g. ``/red``; QoS in
+:mod:`bvr_nodes.nodes.qos`):
+
+| topic | type | dir | rate | content |
+| --- | --- | --- | --- | --- |
+| ``/clock`` | rosgraph_msgs/Clock | pub | every step (5 Hz sim) | sim time of the state just published |
+| ``<ac>/odom`` | nav_msgs/Odometry | pub | every step | pose in ``map`` (ENU m), twist in ``<ac>/base_link`` (FLU m/s, rad/s) |
+| ``<ac>/state`` | sensor_msgs/JointState | pub | every step | every AircraftState field by name (altitude_m, mach, load_factor_g, ...) |
+| ``<ac>/sensors`` | sensor_msgs/JointState | pub | every step, once the core has sensors | SensorReport fields by name (NaN = unknown) |
+| ``/engagement/events`` | std_msgs/String | pub | on event | JSON of each event: ``start``, ``crash``, ..., ``end`` |
+| ``/visualization/markers`` | visualization_msgs/MarkerArray | pub | ``marker_rate_hz`` (sim) | an arrow and a label per aircraft in ``map`` |
+| ``/simulator/stats`` | sensor_msgs/JointState | pub | ``marker_rate_hz`` and at the end | counters by name (``red/rejected``, ...) |
+| ``<ac>/control`` | sensor_msgs/Joy | sub | - | axes [aileron, elevator, rudder, throttle], buttons [fire] |
+
+Every published message of step ``k`` is stamped ``k * 0.2 s`` exactly (integer ns).
+
+Parameters (read-only, validated at start-up; a bad value exits non-zero naming it):
+
+| parameter | type | default | meaning |
+| --- | --- | --- | --- |
+| ``scenario`` | string | ``""`` | scenario YAML; empty = the package's ``config/scenario_default.yaml`` |
+| ``mode`` | string | ``""`` | ``lockstep`` / ``realtime`` override; empty = the scenario's ``mode`` |
+| ``startup_timeout_s`` | double [0, 600] | 10.0 | lockstep: wall time to wait for every AI aircraft's controller before step 0 |
+
+Modes:
+
+- ``lockstep``: publish the state of step k, then wait until a ``<ac>/control`` whose
+  ``header.stamp`` equals that state's stamp has arrived for every live ``ai: true``
+  aircraft, then advance. A missing command past ``lockstep_timeout_s`` (wall) is logged,
+  counted and the aircraft's last command held. Commands with another stamp are counted
+  ``stale`` and ignored. Human (``ai: false``) aircraft are never waited for; their latest
+  command is held.
+- ``realtime``: advance every ``0.2 s / realtime_factor`` of wall time with the latest
+  command of each aircraft; one older than ``command_timeout_s`` (wall) is replaced by
+  :func:`~bvr_nodes.core.safety.safe_command` (wings level, neutral stick, throttle 0.6).
+
+Bad input: a Joy with a NaN/inf axis or not exactly 4 axes is rejected (logged with the
+reason, counted ``rejected``; in lockstep it still answers its step, the previous command is
+held); out-of-range axes are clamped and counted ``clamped``. ``buttons[0]`` is the trigger,
+passed to the core as held (the rules fire on it). The node stops when the core decides the
+outcome, at ``max_time_s`` or when no aircraft is left flying: it publishes an ``end`` event
+(reason, survivors, counters) and exits 0.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import json
+import math
+import os
+import sys
+import time
+from functools import partial
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerGuardCondition
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState, Joy
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from bvr_nodes.core.aircraft import AGENT_DT_S, Command
+from bvr_nodes.core.config import ConfigError, Scenario, load_scenario, to_dict
+from bvr_nodes.core.safety import safe_command
+from bvr_nodes.core.world import Event, World
+from bvr_nodes.nodes import convert, qos, share_path
+
+MODES = ("lockstep", "realtime")
+COUNTERS = ("rejected", "clamped", "timeouts", "stale", "watchdog")
+#: Wall seconds between servicing the node's parameter services (the step loop bypasses
+#: the executor for speed, see :meth:`SimulatorNode._wait`).
+SERVICE_PERIOD_S = 0.5
+COLOURS = {"red": (1.0, 0.25, 0.2, 1.0), "blue": (0.25, 0.5, 1.0, 1.0)}
+DEAD_COLOUR = (0.5, 0.5, 0.5, 0.6)
+
+
+class SimulatorNode(Node):
+    """Owns a World; :meth:`run` steps it until the engagement ends (see module docstring)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("simulator_node", **kwargs)
+        scenario_path = self._declare(
+            "scenario", "", "scenario YAML file; empty = the package's config/scenario_default.yaml")
+        mode = self._declare(
+            "mode", "", "'lockstep' or 'realtime' to override the scenario's mode; empty = keep it")
+        self.startup_timeout_s = self._declare(
+            "startup_timeout_s", 10.0,
+            "lockstep: wall seconds to wait for the AI controllers before step 0", 0.0, 600.0)
+        if mode not in ("",) + MODES:
+            raise ConfigError(f"parameter mode: {mode!r} is not one of {MODES}")
+        if not scenario_path:
+            try:
+                scenario_path = str(share_path("config", "scenario_default.yaml"))
+            except FileNotFoundError as exc:
+                raise ConfigError(f"parameter scenario: no default scenario ({exc})") from exc
+        scenario = load_scenario(scenario_path)
+        if mode:
+            scenario = dataclasses.replace(scenario, mode=mode)
+        self.scenario: Scenario = scenario
+        try:
+            self.world = World(scenario)
+        except ConfigError as exc:
+            raise ConfigError(f"{scenario_path}: {exc}") from exc
+        self.get_logger().info(f"scenario {scenario_path}: {json.dumps(to_dict(scenario))}")
+
+        self.names = [a.name for a in scenario.aircraft]
+        self.ai = {a.name: a.ai for a in scenario.aircraft}
+        self.coalition = {a.name: a.coalition for a in scenario.aircraft}
+        self.max_steps = math.ceil(scenario.max_time_s / AGENT_DT_S - 1e-9)
+        self.marker_every = max(1, round(1.0 / (scenario.marker_rate_hz * AGENT_DT_S)))
+        # Sensors and weapons arrive in the core with the weapons issue: use them when there.
+        self.has_sensors = hasattr(self.world, "sensor_report")
+        self.takes_fire = "fire" in inspect.signature(self.world.step).parameters
+
+        self.commands: dict[str, Command] = {
+            n: self.world.aircraft[n].command for n in self.names}
+        self.fire = dict.fromkeys(self.names, False)  # buttons[0], for the weapons issue
+        self.last_command_wall = dict.fromkeys(self.names, time.monotonic())
+        self.answered: set[str] = set()
+        self._on_watchdog: set[str] = set()
+        self.counts = {f"{n}/{c}": 0 for n in self.names for c in COUNTERS}
+        self.current_ns = -1  # no stamp matches before step 0 is published
+        self.wall_start = self.wall_end = time.monotonic()
+        self.end_reason = ""
+
+        self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK_QOS)
+        self.events_pub = self.create_publisher(String, "/engagement/events", qos.EVENTS_QOS)
+        self.marker_pub = self.create_publisher(MarkerArray, "/visualization/markers",
+                                                qos.MARKER_QOS)
+        self.stats_pub = self.create_publisher(JointState, "/simulator/stats", qos.STATS_QOS)
+        self.odom_pub, self.state_pub, self.sensors_pub, self.control_sub = {}, {}, {}, {}
+        for n in self.names:
+            self.odom_pub[n] = self.create_publisher(convert.Odometry, f"/{n}/odom",
+                                                     qos.STATE_QOS)
+            self.state_pub[n] = self.create_publisher(JointState, f"/{n}/state", qos.STATE_QOS)
+            if self.has_sensors:
+                self.sensors_pub[n] = self.create_publisher(JointState, f"/{n}/sensors",
+                                                            qos.STATE_QOS)
+            self.control_sub[n] = self.create_subscription(
+                Joy, f"/{n}/control", partial(self._on_control, n), qos.CONTROL_QOS)
+
+        # Per-step messages are published as pre-serialised CDR bytes: converting a Python
+        # message to C is most of what an rclpy publish costs.
+        self._clock = Clock()
+        self._odom_enc = {n: convert.odom_encoder(n) for n in self.names}
+        self._state_enc = {n: convert.state_encoder() for n in self.names}
+        self._sensors_enc = convert.sensors_encoder()
+        self._stats_enc = convert.joint_state_encoder(list(self.stats()))
+        self._missile_ids: set[int] = set()
+
+        # The step loop waits on the control subscriptions directly (an executor rebuilds its
+        # wait set for every callback, which would cap lockstep near 100x real time).
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self)
+        self._sigint = SignalHandlerGuardCondition(context=self.context)
+        self._wait_set = _rclpy.WaitSet(len(self.names), 1, 0, 0, 0, 0, self.context.handle)
+        self._next_service = 0.0
+
+    def _declare(self, name: str, default: str | float, description: str,
+                 lo: float | None = None, hi: float | None = None) -> str | float:
+        """Declare a read-only parameter; a wrong type or range raises ConfigError naming it."""
+        d = ParameterDescriptor(description=description, read_only=True)
+        if lo is not None:
+            d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+        try:
+            value = self.declare_parameter(name, default, d).value
+        except ParameterException as exc:
+            raise ConfigError(f"parameter {name}: {exc}") from exc
+        if lo is not None and not lo <= value <= hi:  # rclpy only checks ranges on set
+            raise ConfigError(f"parameter {name}: {value} is out of range [{lo}, {hi}]")
+        return value
+
+    # --- input -------------------------------------------------------------------------------
+
+    def _on_control(self, name: str, msg: Joy) -> None:
+        """Validate and hold one aircraft's command (see module docstring for the rules)."""
+        if self.scenario.mode == "lockstep" and self.ai[name]:
+            if convert.time_to_ns(msg.header.stamp) != self.current_ns:
+                self.counts[f"{name}/stale"] += 1
+                return
+            self.answered.add(name)
+        try:
+            command, clamped = convert.joy_to_command(msg)
+        except ValueError as exc:
+            self.counts[f"{name}/rejected"] += 1
+            self.get_logger().warn(f"{name}/control rejected, holding the previous command: {exc}",
+                                   throttle_duration_sec=1.0)
+            return
+        if clamped:
+            self.counts[f"{name}/clamped"] += 1
+        self.commands[name] = command
+        self.fire[name] = convert.joy_fire(msg)
+        self.last_command_wall[name] = time.monotonic()
+
+    def _wait(self, timeout_s: float) -> None:
+        """Wait up to ``timeout_s`` for control messages and handle every one that arrived.
+
+        Raises ``KeyboardInterrupt`` on SIGINT / context shutdown.
+        """
+        ws = self._wait_set
+        ws.clear_entities()
+        subs = list(self.control_sub.values())
+        for sub in subs:
+            ws.add_subscription(sub.handle)
+        ws.add_guard_condition(self._sigint.handle)
+        ws.wait(max(0, int(timeout_s * 1e9)))
+        if not self.context.ok() or ws.get_ready_entities("guard_condition"):
+            raise KeyboardInterrupt
+        for name, sub in self.control_sub.items():
+            while (taken := sub.handle.take_message(Joy, False)) is not None:
+                self._on_control(name, taken[0])
+        now = time.monotonic()
+        if now >= self._next_service:  # Parameter services and anything else of the node.
+            self._next_service = now + SERVICE_PERIOD_S
+            self._executor.spin_once(timeout_sec=0.0)
+
+    # --- output ------------------------------------------------------------------------------
+
+    def _publish_state(self) -> None:
+        """Publish every aircraft's odom/state/sensors, then /clock, all stamped with step k.
+
+        /clock goes last: a controller woken by it finds the states already sent, and the
+        sim is not pre-empted mid-publish by a controller it woke (2-core machines).
+        """
+        world, ns = self.world, convert.step_to_ns(self.world.step_count)
+        self.current_ns = ns
+        for n in self.names:
+            state = world.states[n]
+            self.odom_pub[n].publish(convert.encode_odom(self._odom_enc[n], state, ns))
+            self.state_pub[n].publish(convert.encode_state(self._state_enc[n], state, ns))
+            if self.has_sensors:
+                self.sensors_pub[n].publish(
+                    convert.encode_sensors(self._sensors_enc, world.sensor_report(n), ns))
+        convert.ns_to_time(ns, self._clock.clock)
+        self.clock_pub.publish(self._clock)
+        if world.step_count % self.marker_every == 0:
+            self._publish_markers(ns)
+            self._publish_stats(ns)
+
+    def publish_event(self, event: Event) -> None:
+        self.events_pub.publish(String(data=json.dumps(event.as_dict())))
+
+    def _publish_markers(self, ns: int) -> None:
+        world, markers = self.world, []
+        for i, n in enumerate(self.names):
+            colour = COLOURS.get(self.coalition[n], DEAD_COLOUR) if world.alive[n] else DEAD_COLOUR
+            markers += convert.aircraft_markers(n, i, world.states[n], colour, ns)
+        shown = set()
+        for m in getattr(world, "missiles", ()):
+            colour = COLOURS.get(self.coalition.get(m.owner, ""), DEAD_COLOUR)
+            markers.append(convert.missile_marker(m, colour, ns))
+            shown.add(int(m.missile_id))
+        markers += [convert.delete_marker("missiles", i, ns) for i in self._missile_ids - shown]
+        self._missile_ids = shown
+        self.marker_pub.publish(MarkerArray(markers=markers))
+
+    def stats(self) -> dict[str, float]:
+        wall = max(1e-9, (self.wall_end if self.end_reason else time.monotonic())
+                   - self.wall_start)
+        return {"steps": float(self.world.step_count), "sim_time_s": self.world.time_s,
+                "wall_time_s": wall, "real_time_factor": self.world.time_s / wall,
+                **{k: float(v) for k, v in self.counts.items()}}
+
+    def _publish_stats(self, ns: int) -> None:
+        self.stats_pub.publish(self._stats_enc.encode(ns, list(self.stats().values())))
+
+    # --- stepping ----------------------------------------------------------------------------
+
+    def _wait_for_controllers(self) -> None:
+        """Lockstep: give the AI controllers up to ``startup_timeout_s`` to connect."""
+        deadline = time.monotonic() + self.startup_timeout_s
+        waiting = [n for n in self.names if self.ai[n]]
+        while waiting and time.monotonic() < deadline:
+            listening = self.clock_pub.get_subscription_count() > 0
+            waiting = [n for n in waiting if self.control_sub[n].get_publisher_count() == 0
+                       or not (listening or self.odom_pub[n].get_subscription_count() > 0)]
+            if waiting:
+                self._wait(0.02)
+        if waiting:
+            self.get_logger().warn(f"no controller for {waiting} after {self.startup_timeout_s}"
+                                   " s; starting anyway (their last command is held)")
+
+    def _await_commands(self) -> None:
+        """Lockstep: wait for this step's command of every live AI aircraft, or time out."""
+        pending = [n for n in self.names if self.ai[n] and self.world.alive[n]]
+        deadline = time.monotonic() + self.scenario.lockstep_timeout_s
+        while True:
+            pending = [n for n in pending if n not in self.answered]
+            if not pending:
+                break
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                for n in pending:
+                    self.counts[f"{n}/timeouts"] += 1
+                self.get_logger().warn(
+                    f"t={self.world.time_s:.1f} s: no command from {pending} within "
+                    f"{self.scenario.lockstep_timeout_s} s; holding their last command",
+                    throttle_duration_sec=1.0)
+                break
+            self._wait(remaining)
+        self.answered.clear()
+
+    def _await_tick(self, tick_wall: float) -> None:
+        """Realtime: take commands until ``tick_wall``, then apply the stale-command watchdog."""
+        while (remaining := tick_wall - time.monotonic()) > 0.0:
+            self._wait(remaining)
+        now, timeout_s = time.monotonic(), self.scenario.command_timeout_s
+        for n in self.names:
+            if not self.world.alive[n] or now - self.last_command_wall[n] <= timeout_s:
+                self._on_watchdog.discard(n)
+                continue
+            if n not in self._on_watchdog:
+                self._on_watchdog.add(n)
+                self.get_logger().warn(f"{n}/control older than {timeout_s} s: flying the safe "
+                                       "command until a new one arrives")
+            self.counts[f"{n}/watchdog"] += 1
+            self.commands[n] = safe_command(self.world.states[n])
+            self.fire[n] = False
+
+    def _done(self) -> str:
+        """Why the engagement is over (``outcome``, ``max_time``, ``all_down``), or ``""``."""
+        if getattr(self.world, "outcome", None) is not None:
+            return "outcome"
+        if self.world.step_count >= self.max_steps:
+            return "max_time"
+        if not any(self.world.alive.values()):
+            return "all_down"
+        return ""
+
+    def run(self) -> str:
+        """Step the world until the engagement ends; returns the end reason."""
+        lockstep = self.scenario.mode == "lockstep"
+        if lockstep:
+            self._wait_for_controllers()
+        self.publish_event(Event(0.0, "start", "", {
+            "mode": self.scenario.mode, "seed": self.scenario.seed, "aircraft": self.names}))
+        self.wall_start = time.monotonic()
+        period_s = AGENT_DT_S / self.scenario.realtime_factor
+        self._publish_state()
+        while not (reason := self._done()):
+            if lockstep:
+                self._await_commands()
+            else:
+                self._await_tick(self.wall_start + (self.world.step_count + 1) * period_s)
+            live = {n: c for n, c in self.commands.items() if self.world.alive[n]}
+            if self.takes_fire:
+                events = self.world.step(live, fire={n: self.fire[n] for n in live})
+            else:
+                events = self.world.step(live)
+            self._publish_state()
+            for event in events:
+                self.publish_event(event)
+        self.wall_end = time.monotonic()
+        self.end_reason = reason
+        self._publish_stats(self.current_ns)
+        stats = self.stats()
+        self.publish_event(Event(self.world.time_s, "end", "", {
+            "reason": reason, "alive": [n for n in self.names if self.world.alive[n]],
+            "stats": stats}))
+        self.get_logger().info(self.summary())
+        # Make sure the last state and the end event reach every matched subscriber.
+        for pub in (self.events_pub, self.stats_pub, *self.odom_pub.values()):
+            pub.wait_for_all_acked(Duration(seconds=1.0))
+        return reason
+
+    def summary(self) -> str:
+        """One line of the run's counters (logged at the end and on interruption)."""
+        s = self.stats()
+        counters = "; ".join(
+            f"{n}: " + ", ".join(f"{c} {self.counts[f'{n}/{c}']}" for c in COUNTERS)
+            for n in self.names)
+        return (f"{self.end_reason or 'interrupted'}: {s['steps']:.0f} steps, "
+                f"{s['sim_time_s']:.1f} s sim in {s['wall_time_s']:.2f} s wall "
+                f"(x{s['real_time_factor']:.0f}); {counters}")
+
+    def destroy_node(self) -> None:
+        self._executor.remove_node(self)
+        self._sigint.destroy()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``simulator_node``: 0 when the engagement ended, 2 on a config error,
+    130 when interrupted."""
+    os.environ.setdefault("JSBSIM_DEBUG", "0")  # no JSBSim banner on stdout per aircraft
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimulatorNode()
+        node.run()
+        return 0
+    except ConfigError as exc:
+        print(f"simulator_node: configuration error: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        if node is not None:
+            node.get_logger().info(node.summary())
+        return 130
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

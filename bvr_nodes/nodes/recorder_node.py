@@ -1,0 +1,310 @@
+"""recorder_node: record the graph's topics into a rosbag2 bag (MCAP storage) with ``rosbags``.
+
+There is no rosbag2 C++ on these machines, so this node is ``ros2 bag record`` in Python: every
+topic is subscribed with ``raw=True`` and the CDR bytes go unchanged into the bag.
+
+Topics
+
+| topic | type | dir | content |
+| --- | --- | --- | --- |
+| every topic in the graph, or those in ``topics`` | any (type from discovery) | in | serialized messages, written as received |
+
+The recorder's own publishers (``/rosout``, ``/parameter_events``) are not a reason to record a
+topic: a topic is recorded once some *other* node publishes it.
+
+Parameters
+
+| name | default | meaning |
+| --- | --- | --- |
+| ``bag_path`` | ``rosbag2_<YYYY_MM_DD-HH_MM_SS>`` | output directory; must not exist yet (start-up fails naming it) |
+| ``storage`` | ``mcap`` | storage plugin; only ``mcap`` is supported |
+| ``topics`` | ``[]`` | topics to record (relative names resolve in the node's namespace); empty = all |
+| ``discovery_period_s`` | 0.2 | wall seconds between graph scans for new topics (0.01 .. 10) |
+| ``queue_depth`` | 100 | subscription history depth (keep last); transient-local topics get at least 1000 |
+| ``use_sim_time`` | false | standard: with true, log times are sim time from ``/clock`` |
+
+QoS: each topic is subscribed with a profile matched to its publishers at discovery (as
+``ros2 bag record`` does): reliable if every publisher is reliable, else best effort;
+transient local if every publisher is transient local (so a late-joining recorder still gets
+the early ``/engagement/events``), else volatile. The publishers' offered profiles are stored in
+the bag (``offered_qos_profiles``), so a player can re-offer them. The profile is chosen once,
+from the publishers present when the topic is first seen; a later publisher that offers less
+(volatile or best effort against a transient-local or reliable subscription) does not connect.
+
+Timestamps: each message's log time is the node clock when the callback ran (receive time):
+sim time with ``use_sim_time:=true`` (0 until the first ``/clock`` arrives), system time
+otherwise. The choice is stored in the bag's custom data (``bvr_nodes.log_time_clock``). The
+messages' own ``header.stamp`` is untouched inside the serialized data.
+
+Bag layout (rosbag2 version 9)::
+
+    <bag_path>/
+        metadata.yaml           topics with type, type hash, offered QoS and message count
+        <bag_name>_0.mcap       schemas (ros2msg message definitions), channels, messages
+
+Shutdown: SIGINT and SIGTERM stop the spin loop; the bag is then closed (MCAP summary and
+``metadata.yaml`` written) and the message count of each topic is logged. Exit status 0 after a
+clean close, 2 on a configuration error.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import re
+import signal
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosbags.interfaces import (
+    Connection,
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.store import Typestore
+
+#: The only supported storage plugin.
+STORAGE = "mcap"
+#: Minimum history depth for transient-local topics (``EVENTS_QOS`` keeps 1000).
+TRANSIENT_LOCAL_MIN_DEPTH = 1000
+#: Custom-data key saying which clock gave the log times.
+CLOCK_KEY = "bvr_nodes.log_time_clock"
+
+_MSGTYPE = re.compile(r"^\w+/msg/\w+$")
+
+
+class ConfigError(ValueError):
+    """A parameter has a bad value; the message names it."""
+
+
+def _ns_to_qos_time(ns: int) -> QosTime:
+    return QosTime(*divmod(int(ns), 1_000_000_000))
+
+
+def to_bag_qos(profile: QoSProfile) -> Qos:
+    """rclpy ``QoSProfile`` (as discovered) -> rosbags ``Qos`` (the enums share values)."""
+    return Qos(
+        history=QosHistory(int(profile.history)),
+        depth=int(profile.depth),
+        reliability=QosReliability(int(profile.reliability)),
+        durability=QosDurability(int(profile.durability)),
+        deadline=_ns_to_qos_time(profile.deadline.nanoseconds),
+        lifespan=_ns_to_qos_time(profile.lifespan.nanoseconds),
+        liveliness=QosLiveliness(int(profile.liveliness)),
+        liveliness_lease_duration=_ns_to_qos_time(profile.liveliness_lease_duration.nanoseconds),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+def matched_qos(offered: list[QoSProfile], depth: int) -> QoSProfile:
+    """Subscription profile that connects to every offered profile and keeps what they keep."""
+    reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
+    latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=max(depth, TRANSIENT_LOCAL_MIN_DEPTH) if latched else depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+def _nested_types(node: Any) -> set[str]:
+    """Every ``pkg/msg/Name`` string inside a typestore field definition."""
+    if isinstance(node, str):
+        return {node} if _MSGTYPE.match(node) else set()
+    if isinstance(node, (tuple, list)):
+        return set().union(*(_nested_types(n) for n in node)) if node else set()
+    return set()
+
+
+def ensure_type(typestore: Typestore, msgtype: str) -> None:
+    """Make ``msgtype`` (and what it nests) known to ``typestore``.
+
+    Types missing from the store are parsed from the installed ``share/<pkg>/msg/<Name>.msg``
+    under ``AMENT_PREFIX_PATH`` or, for the pip wheels, ``sys.prefix``. Raises ``LookupError``
+    when a definition cannot be found.
+    """
+    todo = [msgtype]
+    while todo:
+        name = todo.pop()
+        if name in typestore.fielddefs:
+            continue
+        if not _MSGTYPE.match(name):
+            raise LookupError(f"{name}: only pkg/msg/Name types can be recorded")
+        pkg, _, base = name.split("/")
+        prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+        paths = [Path(p, "share", pkg, "msg", f"{base}.msg") for p in [*prefixes, sys.prefix]]
+        path = next((p for p in paths if p.is_file()), None)
+        if path is None:
+            raise LookupError(f"{name}: no message definition installed "
+                              f"(looked for {', '.join(map(str, paths))})")
+        types = get_types_from_msg(path.read_text(), name)
+        typestore.register(types)
+        todo.extend(_nested_types(types[name]) - set(typestore.fielddefs))
+
+
+def message_class(msgtype: str) -> type:
+    """``pkg/msg/Name`` -> the generated rclpy message class (for the type support)."""
+    pkg, sub, base = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{sub}"), base)
+
+
+class RecorderNode(Node):
+    """See module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__("recorder_node")
+        default_path = datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+        bag_path = self.declare_parameter("bag_path", default_path, ParameterDescriptor(
+            description="output bag directory (must not exist yet)")).value
+        storage = self.declare_parameter("storage", STORAGE, ParameterDescriptor(
+            description="storage plugin (only 'mcap')")).value
+        topics = self.declare_parameter(
+            "topics", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
+                description="topics to record; empty = all")).value or []
+        period_s = self.declare_parameter("discovery_period_s", 0.2, ParameterDescriptor(
+            description="wall seconds between graph scans (0.01 .. 10)",
+            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=10.0)])).value
+        self.depth = self.declare_parameter("queue_depth", 100, ParameterDescriptor(
+            description="subscription history depth (1 .. 100000)",
+            integer_range=[IntegerRange(from_value=1, to_value=100000)])).value
+        if storage != STORAGE:
+            raise ConfigError(f"parameter storage: {storage!r} is not supported (only 'mcap')")
+        if not bag_path:
+            raise ConfigError("parameter bag_path: must not be empty")
+        if Path(bag_path).exists():
+            raise ConfigError(f"parameter bag_path: {bag_path} exists already; "
+                              "a bag is never overwritten, choose a new directory")
+        self.wanted = {self.resolve_topic_name(t) for t in topics}
+        self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.writer = Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
+        try:
+            self.writer.open()
+        except WriterError as exc:
+            raise ConfigError(f"parameter bag_path: {exc}") from None
+        sim = self.get_parameter("use_sim_time").value
+        self.writer.set_custom_data(CLOCK_KEY, "sim" if sim else "system")
+        self.connections: dict[str, Connection] = {}
+        self.counts: dict[str, int] = {}
+        self.skipped: set[str] = set()
+        self.subscriptions_by_topic: dict[str, Any] = {}
+        self.create_timer(period_s, self.discover)
+        self.get_logger().info(
+            f"recording {sorted(self.wanted) or 'all topics'} into {bag_path} ({STORAGE}, "
+            f"log time = {'sim' if sim else 'system'} clock)")
+        self.discover()
+
+    def discover(self) -> None:
+        """Subscribe to every new topic (of interest) that another node publishes."""
+        me = (self.get_name(), self.get_namespace())
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.connections or topic in self.skipped:
+                continue
+            if self.wanted and topic not in self.wanted:
+                continue
+            pubs = self.get_publishers_info_by_topic(topic)
+            if not any((p.node_name, p.node_namespace) != me for p in pubs):
+                continue
+            self.subscribe(topic, types, pubs)
+
+    def subscribe(self, topic: str, types: list[str], pubs: list[Any]) -> None:
+        msgtype = types[0]
+        if len(types) > 1:
+            self.get_logger().warn(f"{topic} has several types {types}; recording {msgtype}")
+        try:
+            ensure_type(self.typestore, msgtype)
+            cls = message_class(msgtype)
+        except (LookupError, ImportError, AttributeError, ValueError) as exc:
+            self.get_logger().error(f"not recording {topic}: {exc}")
+            self.skipped.add(topic)
+            return
+        offered = [p.qos_profile for p in pubs if p.topic_type == msgtype]
+        digest = self.typestore.hash_rihs01(msgtype)
+        ros_digest = next((str(p.topic_type_hash) for p in pubs if p.topic_type == msgtype), "")
+        if ros_digest.startswith("RIHS01_") and ros_digest != digest:
+            self.get_logger().warn(f"{topic}: publisher's type hash {ros_digest} differs from "
+                                   f"the stored definition's {digest}")
+        conn = self.writer.add_connection(
+            topic, msgtype, typestore=self.typestore,
+            offered_qos_profiles=[to_bag_qos(q) for q in offered])
+        self.connections[topic] = conn
+        self.counts[topic] = 0
+        qos = matched_qos(offered, self.depth)
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            cls, topic, lambda data, t=topic: self.on_message(t, data), qos, raw=True)
+        self.get_logger().info(
+            f"recording {topic} [{msgtype}] {qos.reliability.name.lower()} "
+            f"{qos.durability.name.lower()} depth {qos.depth}")
+
+    def on_message(self, topic: str, data: bytes) -> None:
+        self.writer.write(self.connections[topic], self.get_clock().now().nanoseconds, data)
+        self.counts[topic] += 1
+
+    def close(self) -> None:
+        """Finalise the bag (MCAP summary + ``metadata.yaml``) and log the counts."""
+        if self.writer.storage is None:
+            return
+        self.writer.close()
+        lines = "".join(f"\n  {t}: {n}" for t, n in sorted(self.counts.items()))
+        self.get_logger().info(
+            f"closed {self.writer.path}: {sum(self.counts.values())} messages on "
+            f"{len(self.counts)} topics{lines}")
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``recorder_node``: 0 after a clean close, 2 on a configuration error."""
+    # Our own handlers: a signal only stops the loop, so the bag is always closed afterwards.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop: list[int] = []
+
+    def on_signal(signum: int, _frame: FrameType | None) -> None:
+        stop.append(signum)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, on_signal)
+    node = None
+    try:
+        node = RecorderNode()
+    except (ConfigError, ParameterException) as exc:
+        print(f"recorder_node: configuration error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except ExternalShutdownException:
+        pass
+    finally:
+        t0 = time.monotonic()
+        node.close()
+        if stop:
+            node.get_logger().info(f"signal {signal.Signals(stop[0]).name}: bag closed in "
+                                   f"{time.monotonic() - t0:.2f} s")
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -30,8 +30,8 @@ import time
 
 import rclpy
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
 from sensor_msgs.msg import JointState, Joy
 
 from bvr_nodes.core import frames

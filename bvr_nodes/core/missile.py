@@ -91,10 +91,11 @@ def isa(altitude_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
     | tropopause | 11-20 km | 216.65 K |
     | stratosphere | 20-32 km | 216.65 K + 1 K/km |
 
-    Geometric altitude is used as geopotential (0.3 % error at 20 km). Values are clamped to
-    [-1 km, 32 km].
+    Layers are in geopotential altitude H = R h / (R + h), R = 6356.766 km, from the geometric
+    ``altitude_m``; clamped to [-1 km, 32 km].
     """
-    h = np.clip(np.asarray(altitude_m, dtype=float), -1000.0, 32000.0)
+    z = np.clip(np.asarray(altitude_m, dtype=float), -1000.0, 32000.0)
+    h = 6356766.0 * z / (6356766.0 + z)
     t = np.where(h < 11000.0, 288.15 - 0.0065 * h,
                  np.where(h < 20000.0, 216.65, 216.65 + 0.001 * (h - 20000.0)))
     p = np.where(

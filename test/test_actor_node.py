@@ -1,0 +1,112 @@
+"""actor_node + simulator_node in lockstep over real DDS: commands per state, a held heading change."""
+
+import math
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+
+os.environ["ROS_DOMAIN_ID"] = str(120 + os.getpid() % 40)
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+import rclpy
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState, Joy
+
+from bvr_nodes.core.maneuvers import Setpoint
+from bvr_nodes.models import default_actor_path
+from bvr_nodes.nodes import convert
+from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, STATE_QOS
+
+BIN = os.path.dirname(sys.executable)
+
+
+def _scenario(tmp_path, max_time_s):
+    data = {"origin_lat_deg": 30.0, "origin_lon_deg": 120.0, "seed": 0, "mode": "lockstep",
+            "max_time_s": max_time_s, "lockstep_timeout_s": 5.0,
+            "aircraft": [{"name": "red", "coalition": "red", "lat_deg": 30.0, "lon_deg": 120.0,
+                          "altitude_m": 6000.0, "heading_deg": 0.0, "speed_mps": 280.0}]}
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _start(cmd):
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _stop(procs):
+    for p in procs:
+        if p.poll() is None:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
+@pytest.fixture
+def ros():
+    rclpy.init()
+    node = rclpy.create_node("actor_test")
+    yield node
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def _fly(ros, tmp_path, model, steps, target_heading_rad):
+    """Run sim + actor for ``steps`` steps with one setpoint; return odom stamps, headings, joys."""
+    scenario = _scenario(tmp_path, steps * 0.2)
+    odoms, joys = [], []
+    ros.create_subscription(Odometry, "/red/odom", odoms.append, STATE_QOS)
+    ros.create_subscription(Joy, "/red/control", joys.append, CONTROL_QOS)
+    sp_pub = ros.create_publisher(JointState, "/red/setpoint", CHAIN_QOS)
+    procs = [
+        _start([f"{BIN}/actor_node", "--ros-args", "-r", "__ns:=/red", "-p",
+                f"model_path:={model}", "-p", "sync_setpoint:=false"]),
+        _start([f"{BIN}/simulator_node", "--ros-args", "-p", f"scenario:={scenario}"]),
+    ]
+    sp = Setpoint(target_heading_rad, 6000.0, 280.0, 0.5)
+    try:
+        deadline = time.monotonic() + 120
+        published = False
+        while time.monotonic() < deadline and procs[1].poll() is None:
+            rclpy.spin_once(ros, timeout_sec=0.05)
+            if not published and ros.count_subscribers("/red/setpoint") > 0:
+                time.sleep(0.5)
+                sp_pub.publish(convert.named_vector_to_joint_state(
+                    Setpoint.field_names(), sp.as_floats(), 0))
+                published = True
+        for _ in range(20):
+            rclpy.spin_once(ros, timeout_sec=0.05)
+        assert procs[1].poll() == 0, procs[1].stdout.read()
+    finally:
+        _stop(procs)
+    return odoms, joys
+
+
+def test_pid_actor_reaches_heading_change(ros, tmp_path):
+    target = math.radians(90.0)
+    odoms, joys = _fly(ros, tmp_path, "pid", 250, target)
+    # The test node may join after the first few states; the sim must have run to the end.
+    assert convert.time_to_ns(odoms[-1].header.stamp) == 250 * convert.STEP_NS
+    stamps = [convert.time_to_ns(m.header.stamp) for m in odoms]
+    joy_stamps = {convert.time_to_ns(m.header.stamp) for m in joys}
+    assert set(stamps[:-1]) <= joy_stamps  # a command for every state it had to answer
+    state = convert.odom_to_state(odoms[-1])
+    err = abs(math.remainder(target - state.heading_rad, 2 * math.pi))
+    assert err < math.radians(10.0), math.degrees(err)
+
+
+@pytest.mark.skipif(not os.path.isfile(default_actor_path()), reason="no shipped actor")
+def test_shipped_actor_answers_every_state(ros, tmp_path):
+    odoms, joys = _fly(ros, tmp_path, default_actor_path(), 50, math.radians(30.0))
+    stamps = [convert.time_to_ns(m.header.stamp) for m in odoms]
+    joy_stamps = [convert.time_to_ns(m.header.stamp) for m in joys]
+    assert set(stamps[:-1]) <= set(joy_stamps)
+    for j in joys:
+        assert len(j.axes) == 4 and all(math.isfinite(a) for a in j.axes)

@@ -1,0 +1,172 @@
+"""Engagement rules: envelope, area, launch rules, crash/kill/boundary/timeout, outcome."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from bvr_nodes.core.aircraft import Command
+from bvr_nodes.core.config import ConfigError, RulesConfig, Scenario, from_dict
+from bvr_nodes.core.engagement import (
+    ALIVE,
+    DESTROYED,
+    OPERATOR_ERROR,
+    decide_outcome,
+    hold_command,
+    inside_area,
+    launch_range_max_m,
+)
+from bvr_nodes.core.world import World
+
+ALT_M = 10000.0
+
+
+def two_ship(blue_east_m: float, blue_heading_deg: float = 270.0, **extra) -> Scenario:
+    """red at the origin flying east, blue ``blue_east_m`` east of it, 10 km, Mach 0.9."""
+    dlon = math.degrees(blue_east_m / (6378137.0 * math.cos(math.radians(30.0))))
+    side = {"lat_deg": 30.0, "altitude_m": ALT_M, "speed_mps": 265.0}
+    return from_dict(Scenario, {"aircraft": [
+        {"name": "red", "coalition": "red", "lon_deg": 120.0, "heading_deg": 90.0, **side},
+        {"name": "blue", "coalition": "blue", "lon_deg": 120.0 + dlon,
+         "heading_deg": blue_heading_deg, **side}], **extra})
+
+
+def level(world: World) -> dict[str, Command]:
+    return {n: hold_command(world.states[n], world.states[n].heading_rad, ALT_M, 265.0)
+            for n in world.names if world.alive[n]}
+
+
+def run(world: World, steps: int, fire=None, commands=None) -> list:
+    for _ in range(steps):
+        world.step(commands(world) if commands else level(world), fire)
+        if world.outcome is not None:
+            break
+    return world.events
+
+
+def test_launch_envelope_formula():
+    rules = RulesConfig()
+    h_ref = rules.envelope_reference_altitude_m
+    assert launch_range_max_m(0.0, h_ref, rules) == pytest.approx(rules.launch_range_head_on_m)
+    assert launch_range_max_m(math.pi, h_ref, rules) == pytest.approx(rules.launch_range_tail_m)
+    assert launch_range_max_m(math.pi / 2, h_ref, rules) == pytest.approx(
+        (rules.launch_range_head_on_m + rules.launch_range_tail_m) / 2)
+    assert launch_range_max_m(0.0, 0.0, rules) == pytest.approx(
+        rules.envelope_sea_level_factor * rules.launch_range_head_on_m)
+    assert launch_range_max_m(0.0, 2 * h_ref, rules) == pytest.approx(
+        rules.launch_range_head_on_m)
+    with pytest.raises(ConfigError, match="launch_range_tail_m"):
+        RulesConfig(launch_range_tail_m=90000.0, launch_range_head_on_m=60000.0)
+
+
+def test_operational_area_shapes():
+    circle = RulesConfig(area_shape="circle", area_radius_m=1000.0)
+    assert inside_area(600.0, 700.0, circle) and not inside_area(800.0, 700.0, circle)
+    box = RulesConfig(area_shape="box", area_half_east_m=1000.0, area_half_north_m=500.0)
+    assert inside_area(-999.0, 499.0, box) and not inside_area(0.0, 501.0, box)
+    with pytest.raises(ConfigError, match="rules.area_shape"):
+        two_ship(30000.0, rules={"area_shape": "hexagon"})
+    with pytest.raises(ConfigError, match="outside the operational area"):
+        World(two_ship(30000.0, rules={"area_radius_m": 20000.0}))
+
+
+def test_outcome_rules():
+    side = {"r": "red", "b": "blue"}
+    assert decide_outcome({"r": ALIVE, "b": ALIVE}, side, {}, 10.0, 600.0) is None
+    # Blue is down but its missile still flies: wait for it.
+    assert decide_outcome({"r": ALIVE, "b": DESTROYED}, side, {"blue": 1}, 10.0, 600.0) is None
+    result, reason = decide_outcome({"r": ALIVE, "b": DESTROYED}, side, {}, 10.0, 600.0)
+    assert result == {"red": "win", "blue": "loss"} and "b destroyed" in reason
+    result, _ = decide_outcome({"r": DESTROYED, "b": OPERATOR_ERROR}, side, {}, 10.0, 600.0)
+    assert result == {"red": "draw", "blue": "draw"}
+    result, reason = decide_outcome({"r": ALIVE, "b": ALIVE}, side, {"red": 2}, 600.0, 600.0)
+    assert result == {"red": "draw", "blue": "draw"} and reason == "timeout"
+    result, _ = decide_outcome({"r": ALIVE, "b": DESTROYED}, side, {"blue": 1}, 600.0, 600.0)
+    assert result == {"red": "win", "blue": "loss"}
+
+
+def test_launch_needs_track_envelope_missiles_and_interval():
+    # Blue behind red: no track. A held trigger is refused once, on its rising edge.
+    world = World(two_ship(-30000.0, blue_heading_deg=90.0))
+    events = run(world, 5, fire={"red": True})
+    assert [(e.kind, e.detail["reason"]) for e in events] == [("launch_denied", "no radar track")]
+    # Blue tracked at 75 km head-on: inside radar range, outside the 60 km envelope.
+    world = World(two_ship(75000.0))
+    events = run(world, 2, fire={"red": True})
+    assert [e.detail["reason"] for e in events] == ["outside launch envelope"]
+    assert world.sensor_report("red").radar_track and not world.sensor_report("red").launch_cue
+    # In the envelope with the trigger held: one launch per interval until the rack is empty.
+    world = World(two_ship(30000.0, rules={"missiles_per_aircraft": 2,
+                                           "min_launch_interval_s": 2.0}))
+    assert world.sensor_report("red").launch_cue
+    events = run(world, 20, fire={"red": True})
+    launches = [e for e in events if e.kind == "launch"]
+    assert [e.time_s for e in launches] == pytest.approx([0.0, 2.0])
+    assert [e.detail["missiles_left"] for e in launches] == [1, 0]
+    assert world.sensor_report("red").missiles_left == 0
+    assert not world.sensor_report("red").launch_cue
+    assert not any(e.kind == "launch_denied" for e in events)  # held, never released
+    run(world, 1, fire={"red": False})
+    events = run(world, 1, fire={"red": True})
+    assert events[-1].kind == "launch_denied" and events[-1].detail["reason"] == "no missiles left"
+    with pytest.raises(KeyError, match="green"):
+        world.step(None, {"green": True})
+
+
+def test_crash_is_operator_error_and_decides_the_outcome():
+    world = World(two_ship(60000.0, limits={"altitude_floor_m": 9900.0}))
+    def dive(w: World) -> dict[str, Command]:
+        return {"red": Command(elevator=-0.4, throttle=1.0)}
+
+    events = run(world, 100, commands=dive)
+    crash = next(e for e in events if e.kind == "crash")
+    assert crash.aircraft == "red" and crash.detail["status"] == OPERATOR_ERROR
+    assert world.status == {"red": OPERATOR_ERROR, "blue": ALIVE}
+    assert world.outcome == {"red": "loss", "blue": "win"}
+    assert events[-1].kind == "outcome" and events[-1].detail["status"]["red"] == OPERATOR_ERROR
+
+
+def test_leaving_the_area_after_the_grace_time():
+    world = World(two_ship(30000.0, blue_heading_deg=90.0,
+                           rules={"area_radius_m": 30500.0, "out_of_area_grace_s": 2.0}))
+    events = run(world, 100)
+    out = next(e for e in events if e.kind == "out_of_area")
+    assert out.aircraft == "blue" and world.status["blue"] == "out of area"
+    # 500 m at 265 m/s, then 2 s of grace.
+    assert 3.0 < out.time_s < 5.0
+    assert world.outcome == {"red": "win", "blue": "loss"}
+
+
+def test_timeout_is_a_draw():
+    world = World(two_ship(60000.0, max_time_s=1.0))
+    events = run(world, 10)
+    assert world.time_s == pytest.approx(1.0)
+    assert events[-1].kind == "outcome" and events[-1].detail["reason"] == "timeout"
+    assert world.outcome == {"red": "draw", "blue": "draw"}
+
+
+def test_mutual_kill_is_a_draw_and_events_are_json():
+    world = World(two_ship(30000.0))
+    events = run(world, 400, fire={"red": True, "blue": True})
+    assert sorted(e.detail["target"] for e in events if e.kind == "hit") == ["blue", "red"]
+    assert world.status == {"red": DESTROYED, "blue": DESTROYED}
+    assert world.outcome == {"red": "draw", "blue": "draw"}
+    assert [e.kind for e in events].count("outcome") == 1
+    text = json.dumps([e.as_dict() for e in events])
+    assert json.loads(text)[0]["kind"] == "launch"
+
+
+def test_same_seed_same_engagement():
+    noisy = {"sensors": {"radar_range_sigma_m": 30.0, "radar_angle_sigma_deg": 0.1,
+                         "radar_velocity_sigma_mps": 3.0}, "seed": 11}
+    logs = []
+    for _ in range(2):
+        world = World(two_ship(35000.0, **noisy))
+        run(world, 300, fire={"red": True})
+        logs.append([e.as_dict() for e in world.events])
+    assert logs[0] == logs[1] and any(e["kind"] == "hit" for e in logs[0])
+    world.reset()
+    assert world.events == [] and world.outcome is None and world.bank.n == 0
+    assert world.missiles_left == {"red": 4, "blue": 4}

@@ -9,9 +9,9 @@ Topics (``<ac>`` is each aircraft's ``name`` in the scenario, e.g. ``/red``; QoS
 | topic | type | dir | rate | content |
 | --- | --- | --- | --- | --- |
 | ``/clock`` | rosgraph_msgs/Clock | pub | every step (5 Hz sim) | sim time of the state just published |
-| ``<ac>/odom`` | nav_msgs/Odometry | pub | every step | pose in ``map`` (ENU m), twist in ``<ac>/base_link`` (FLU m/s, rad/s) |
-| ``<ac>/state`` | sensor_msgs/JointState | pub | every step | every AircraftState field by name (altitude_m, mach, load_factor_g, ...) |
-| ``<ac>/sensors`` | sensor_msgs/JointState | pub | every step, once the core has sensors | SensorReport fields by name (NaN = unknown) |
+| ``<ac>/odom`` | nav_msgs/Odometry | pub | every step (realtime: ``odom_rate_hz``) | pose in ``map`` (ENU m), twist in ``<ac>/base_link`` (FLU m/s, rad/s) |
+| ``<ac>/state`` | sensor_msgs/JointState | pub | as odom | every AircraftState field by name (altitude_m, mach, load_factor_g, ...) |
+| ``<ac>/sensors`` | sensor_msgs/JointState | pub | as odom, when the core has sensors | SensorReport fields by name (NaN = unknown) |
 | ``/engagement/events`` | std_msgs/String | pub | on event | JSON of each event: ``start``, ``crash``, ..., ``end`` |
 | ``/visualization/markers`` | visualization_msgs/MarkerArray | pub | ``marker_rate_hz`` (sim) | an arrow and a label per aircraft in ``map`` |
 | ``/simulator/stats`` | sensor_msgs/JointState | pub | ``marker_rate_hz`` and at the end | counters by name (``red/rejected``, ...) |
@@ -120,6 +120,9 @@ class SimulatorNode(Node):
         self.coalition = {a.name: a.coalition for a in scenario.aircraft}
         self.max_steps = math.ceil(scenario.max_time_s / AGENT_DT_S - 1e-9)
         self.marker_every = max(1, round(1.0 / (scenario.marker_rate_hz * AGENT_DT_S)))
+        # Lockstep controllers answer every state; realtime thins it to odom_rate_hz.
+        self.state_every = 1 if scenario.mode == "lockstep" else max(
+            1, round(1.0 / (scenario.odom_rate_hz * AGENT_DT_S)))
         # Sensors and weapons arrive in the core with the weapons issue: use them when there.
         self.has_sensors = hasattr(self.world, "sensor_report")
         self.takes_fire = "fire" in inspect.signature(self.world.step).parameters
@@ -130,6 +133,7 @@ class SimulatorNode(Node):
         self.last_command_wall = dict.fromkeys(self.names, time.monotonic())
         self.answered: set[str] = set()
         self._on_watchdog: set[str] = set()
+        self._warned: dict[str, float] = {}
         self.counts = {f"{n}/{c}": 0 for n in self.names for c in COUNTERS}
         self.current_ns = -1  # no stamp matches before step 0 is published
         self.wall_start = self.wall_end = time.monotonic()
@@ -182,6 +186,14 @@ class SimulatorNode(Node):
             raise ConfigError(f"parameter {name}: {value} is out of range [{lo}, {hi}]")
         return value
 
+    def _warn(self, text: str) -> None:
+        """Log a warning, but the same text at most once per wall second (a flood of bad
+        messages must not flood the log; each distinct reason is still logged)."""
+        now = time.monotonic()
+        if now - self._warned.get(text, -math.inf) >= 1.0:
+            self._warned[text] = now
+            self.get_logger().warn(text)
+
     # --- input -------------------------------------------------------------------------------
 
     def _on_control(self, name: str, msg: Joy) -> None:
@@ -195,8 +207,7 @@ class SimulatorNode(Node):
             command, clamped = convert.joy_to_command(msg)
         except ValueError as exc:
             self.counts[f"{name}/rejected"] += 1
-            self.get_logger().warn(f"{name}/control rejected, holding the previous command: {exc}",
-                                   throttle_duration_sec=1.0)
+            self._warn(f"{name}/control rejected, holding the previous command: {exc}")
             return
         if clamped:
             self.counts[f"{name}/clamped"] += 1
@@ -236,7 +247,7 @@ class SimulatorNode(Node):
         """
         world, ns = self.world, convert.step_to_ns(self.world.step_count)
         self.current_ns = ns
-        for n in self.names:
+        for n in self.names if world.step_count % self.state_every == 0 else ():
             state = world.states[n]
             self.odom_pub[n].publish(convert.encode_odom(self._odom_enc[n], state, ns))
             self.state_pub[n].publish(convert.encode_state(self._state_enc[n], state, ns))
@@ -306,8 +317,7 @@ class SimulatorNode(Node):
                     self.counts[f"{n}/timeouts"] += 1
                 self.get_logger().warn(
                     f"t={self.world.time_s:.1f} s: no command from {pending} within "
-                    f"{self.scenario.lockstep_timeout_s} s; holding their last command",
-                    throttle_duration_sec=1.0)
+                    f"{self.scenario.lockstep_timeout_s} s; holding their last command")
                 break
             self._wait(remaining)
         self.answered.clear()

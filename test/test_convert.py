@@ -1,0 +1,193 @@
+"""Message <-> dataclass conversion: round trips, known values, exact stamps, no ROS graph."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+from builtin_interfaces.msg import Time
+from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState, Joy
+
+from bvr_nodes.core import frames
+from bvr_nodes.core.aircraft import AircraftState, Command
+from bvr_nodes.core.config import load_scenario
+from bvr_nodes.core.sensors import SensorReport
+from bvr_nodes.core.world import World
+from bvr_nodes.nodes import convert, share_path
+
+
+@pytest.fixture(scope="module")
+def world() -> World:
+    w = World(load_scenario(share_path("config", "scenario_default.yaml")))
+    for _ in range(5):  # a turning, climbing state: every field non-trivial
+        w.step({"red": Command(aileron=0.4, elevator=0.3, throttle=0.9)})
+    return w
+
+
+@pytest.fixture(scope="module")
+def state(world: World) -> AircraftState:
+    return world.states["red"]
+
+
+# --- time ------------------------------------------------------------------------------------
+
+def test_step_stamps_are_exact_integer_nanoseconds() -> None:
+    assert convert.STEP_NS == 200_000_000
+    for k in (0, 1, 4, 5, 3000, 179_999, 10**7):
+        ns = convert.step_to_ns(k)
+        t = convert.ns_to_time(ns)
+        assert (t.sec, t.nanosec) == divmod(k * 200_000_000, 10**9)
+        assert convert.time_to_ns(t) == ns
+        # A float k * 0.2 s (the World's time_s) maps back to exactly the same stamp.
+        assert convert.time_to_ns(convert.seconds_to_time(k * 0.2)) == ns
+    assert all(convert.time_to_ns(convert.seconds_to_time(k * 0.2)) == k * convert.STEP_NS
+               for k in range(0, 180_001, 7))
+
+
+def test_time_seconds_round_trip_and_fill_in_place() -> None:
+    t = Time()
+    assert convert.ns_to_time(1_500_000_001, t) is t and (t.sec, t.nanosec) == (1, 500_000_001)
+    assert convert.time_to_seconds(t) == pytest.approx(1.500000001, abs=1e-12)
+
+
+# --- odometry --------------------------------------------------------------------------------
+
+def test_state_to_odom_frames_and_known_values(state: AircraftState) -> None:
+    msg = convert.state_to_odom(state, "red", convert.step_to_ns(5))
+    assert (msg.header.frame_id, msg.child_frame_id) == ("map", "red/base_link")
+    assert convert.time_to_ns(msg.header.stamp) == 1_000_000_000
+    p = msg.pose.pose.position
+    assert (p.x, p.y, p.z) == (state.east_m, state.north_m, state.up_m)
+    q = msg.pose.pose.orientation
+    expected = frames.euler_to_quaternion(*frames.aero_to_enu_attitude(
+        state.roll_rad, state.pitch_rad, state.heading_rad))
+    assert (q.x, q.y, q.z, q.w) == pytest.approx(expected, abs=1e-15)
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    assert (lin.x, lin.y, lin.z) == (state.u_mps, -state.v_mps, -state.w_mps)  # FRD -> FLU
+    assert (ang.x, ang.y, ang.z) == (state.p_radps, -state.q_radps, -state.r_radps)
+
+
+def test_level_flight_east_gives_identity_roll_pitch_and_zero_yaw(state: AircraftState) -> None:
+    level_east = dataclasses.replace(state, roll_rad=0.0, pitch_rad=0.0, heading_rad=math.pi / 2)
+    q = convert.state_to_odom(level_east, "red", 0).pose.pose.orientation
+    assert (q.x, q.y, q.z, q.w) == pytest.approx((0.0, 0.0, 0.0, 1.0), abs=1e-12)
+
+
+def test_odom_round_trip(world: World, state: AircraftState) -> None:
+    msg = convert.state_to_odom(state, "red", convert.step_to_ns(world.step_count))
+    back = convert.odom_to_state(msg, world.plane)
+    for f in ("east_m", "north_m", "up_m", "u_mps", "v_mps", "w_mps", "p_radps", "q_radps",
+              "r_radps", "lat_rad", "lon_rad"):
+        assert getattr(back, f) == pytest.approx(getattr(state, f), abs=1e-9), f
+    for f in ("roll_rad", "pitch_rad"):
+        assert getattr(back, f) == pytest.approx(getattr(state, f), abs=1e-9), f
+    assert frames.wrap_pi(back.heading_rad - state.heading_rad) == pytest.approx(0.0, abs=1e-9)
+    assert back.altitude_m == pytest.approx(state.altitude_m, abs=1e-3)
+    assert back.time_s == pytest.approx(world.time_s, abs=1e-12)
+    # Reconstructed from the body velocity and attitude: JSBSim's own ENU velocity (no wind).
+    for f in ("v_east_mps", "v_north_mps", "v_up_mps"):
+        assert getattr(back, f) == pytest.approx(getattr(state, f), abs=1e-6), f
+    assert back.airspeed_mps == pytest.approx(state.airspeed_mps, abs=1e-6)
+    assert back.alpha_rad == pytest.approx(state.alpha_rad, abs=1e-6)
+    assert math.isnan(back.mach) and math.isnan(back.load_factor_g)  # not carried by Odometry
+    assert math.isnan(convert.odom_to_state(msg).altitude_m)  # no plane: unknown
+
+
+def test_state_joint_state_round_trip_is_exact(state: AircraftState) -> None:
+    msg = convert.state_to_joint_state(state, 7)
+    assert list(msg.name) == [f.name for f in dataclasses.fields(AircraftState)]
+    assert convert.joint_state_to_state(msg) == state
+    msg.name = list(msg.name)[:-1]
+    msg.position = list(msg.position)[:-1]
+    with pytest.raises(ValueError, match="missing"):
+        convert.joint_state_to_state(msg)
+
+
+# --- commands --------------------------------------------------------------------------------
+
+def test_joy_to_command_valid_clamped_and_rejected() -> None:
+    cmd, clamped = convert.joy_to_command(Joy(axes=[0.1, -0.2, 0.3, 0.7]))
+    assert cmd.as_tuple() == pytest.approx((0.1, -0.2, 0.3, 0.7)) and not clamped
+    cmd, clamped = convert.joy_to_command(Joy(axes=[5.0, -3.0, 0.0, 1.5]))
+    assert cmd.as_tuple() == (1.0, -1.0, 0.0, 1.0) and clamped
+    with pytest.raises(ValueError, match="aileron is not finite"):
+        convert.joy_to_command(Joy(axes=[math.nan, 0.0, 0.0, 0.5]))
+    with pytest.raises(ValueError, match="throttle is not finite"):
+        convert.joy_to_command(Joy(axes=[0.0, 0.0, 0.0, math.inf]))
+    with pytest.raises(ValueError, match="expected 4 axes"):
+        convert.joy_to_command(Joy(axes=[0.0, 0.0, 0.5]))
+
+
+def test_command_joy_round_trip_with_stamp_and_fire() -> None:
+    cmd = Command(aileron=0.25, elevator=-0.5, rudder=0.125, throttle=0.75)
+    joy = convert.command_to_joy(cmd, convert.step_to_ns(12), fire=True)
+    assert convert.time_to_ns(joy.header.stamp) == convert.step_to_ns(12)
+    assert convert.joy_to_command(joy) == (cmd, False)  # float32 axes: exact for these
+    assert convert.joy_fire(joy)
+    assert not convert.joy_fire(convert.command_to_joy(cmd, 0))
+    assert not convert.joy_fire(Joy(axes=[0.0] * 4))  # no buttons: not pressed
+
+
+# --- sensors and named vectors ---------------------------------------------------------------
+
+def _same(a: float, b: float) -> bool:
+    return a == b or (math.isnan(a) and math.isnan(b))
+
+
+def test_sensor_report_round_trip(world: World) -> None:
+    for report in (SensorReport(), world.sensor_report("red"),
+                   SensorReport(time_s=3.2, radar_track=True, target_east_m=1.5e4,
+                                target_range_m=2.0e4, mwr_warning=True, missiles_left=3)):
+        msg = convert.sensor_report_to_joint_state(report, convert.step_to_ns(16))
+        assert tuple(msg.name) == SensorReport.field_names()
+        back = convert.joint_state_to_sensor_report(msg)
+        assert all(_same(x, y) for x, y in zip(back.as_floats(), report.as_floats()))
+        assert type(back.radar_track) is bool and type(back.missiles_left) is int
+
+
+def test_named_vector_round_trip_and_errors() -> None:
+    values = {"heading_rad": 1.25, "altitude_m": 9000.0, "speed_mps": math.nan}
+    msg = convert.dict_to_joint_state(values, 42, "map")
+    assert convert.time_to_ns(msg.header.stamp) == 42 and msg.header.frame_id == "map"
+    back = convert.joint_state_to_dict(msg)
+    assert list(back) == list(values)
+    assert all(_same(back[k], values[k]) for k in values)
+    with pytest.raises(ValueError):
+        convert.named_vector_to_joint_state(["a", "b"], [1.0], 0)
+    with pytest.raises(ValueError):
+        convert.joint_state_to_dict(JointState(name=["a"], position=[]))
+
+
+# --- markers and pre-serialised messages -----------------------------------------------------
+
+def test_markers_sit_on_the_aircraft(state: AircraftState) -> None:
+    arrow, label = convert.aircraft_markers("red", 0, state, (1.0, 0.0, 0.0, 1.0), 5)
+    odom = convert.state_to_odom(state, "red", 5)
+    assert arrow.header.frame_id == "map" and arrow.ns == "aircraft"
+    assert arrow.pose.position == odom.pose.pose.position
+    assert arrow.pose.orientation == odom.pose.pose.orientation
+    assert label.pose.position.z > arrow.pose.position.z and label.text.startswith("red ")
+    delete = convert.delete_marker("missiles", 3, 5)
+    assert (delete.ns, delete.id, delete.action) == ("missiles", 3, delete.DELETE)
+
+
+def test_pre_serialised_messages_decode_to_the_converted_ones(world: World) -> None:
+    ns = convert.step_to_ns(987_654)
+    for name in ("red", "blue"):
+        state = world.states[name]
+        encoder = convert.odom_encoder(name)
+        for stamp in (0, ns):  # the buffer is reused: a second encode must fully overwrite
+            odom = deserialize_message(convert.encode_odom(encoder, state, stamp), Odometry)
+            assert odom == convert.state_to_odom(state, name, stamp)
+        js = deserialize_message(convert.encode_state(convert.state_encoder(), state, ns),
+                                 JointState)
+        assert js == convert.state_to_joint_state(state, ns)
+        report = world.sensor_report(name)
+        js = deserialize_message(convert.encode_sensors(convert.sensors_encoder(), report, ns),
+                                 JointState)
+        expected = convert.sensor_report_to_joint_state(report, ns)
+        assert list(js.name) == list(expected.name) and js.header == expected.header
+        assert all(_same(a, b) for a, b in zip(js.position, expected.position))

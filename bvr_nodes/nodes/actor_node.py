@@ -31,6 +31,7 @@ import time
 import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, Joy
 
@@ -69,7 +70,8 @@ class ActorNode(Node):
         self.pub = self.create_publisher(Joy, "control", CONTROL_QOS)
         self.create_subscription(Odometry, "odom", self.on_odom, STATE_QOS)
         self.create_subscription(JointState, "setpoint", self.on_setpoint, CHAIN_QOS)
-        self.create_timer(0.05, self.on_timer)
+        # Wall clock: in lockstep, sim time stands still while we wait for a setpoint.
+        self.create_timer(0.05, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"flying {self.get_namespace()} with {p}")
 
     def on_setpoint(self, msg: JointState) -> None:

@@ -62,6 +62,7 @@ from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -206,7 +207,9 @@ class RecorderNode(Node):
         self.counts: dict[str, int] = {}
         self.skipped: set[str] = set()
         self.subscriptions_by_topic: dict[str, Any] = {}
-        self.create_timer(period_s, self.discover)
+        # Wall-clock timer: with use_sim_time and a paused (or absent) /clock, a sim-time timer
+        # would never fire and the recorder would never discover a topic.
+        self.create_timer(period_s, self.discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"recording {sorted(self.wanted) or 'all topics'} into {bag_path} ({STORAGE}, "
             f"log time = {'sim' if sim else 'system'} clock)")

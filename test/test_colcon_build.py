@@ -13,7 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from catkin_pkg.package import parse_package
+import pytest
+from catkin_pkg.package import InvalidPackage, parse_package
 
 REPO = Path(__file__).resolve().parents[1]
 COLCON = str(Path(sys.executable).with_name("colcon"))
@@ -76,3 +77,17 @@ def test_colcon_build_installs_every_executable_and_the_ament_index(tmp_path: Pa
                           "-p", "mode:=bogus"], env=env, cwd=tmp_path, capture_output=True,
                          text=True, timeout=60, check=False)
     assert run.returncode != 0 and "parameter mode" in run.stderr, run.stderr
+
+
+def test_the_type_check_catches_a_package_xml_that_catkin_pkg_rejects(tmp_path: Path) -> None:
+    """The failure mode above, reproduced: a bad e-mail makes colcon fall back to plain python."""
+    broken = tmp_path / "src" / "bvr_nodes"
+    broken.mkdir(parents=True)
+    for name in ("setup.py", "setup.cfg", "requirements.txt"):
+        (broken / name).write_text((REPO / name).read_text())
+    xml = (REPO / "package.xml").read_text()
+    (broken / "package.xml").write_text(xml.replace('email="', 'email="not an e-mail ', 1))
+    with pytest.raises(InvalidPackage):
+        parse_package(str(broken))
+    listed = _colcon(tmp_path, "list", "--base-paths", str(broken))
+    assert "(ros.ament_python)" not in listed, listed

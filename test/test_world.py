@@ -115,3 +115,16 @@ def test_same_scenario_same_commands_same_states() -> None:
         a.step(cmd)
         b.step(cmd)
     assert a.states["red"] == b.states["red"]
+
+
+def test_bvr_fly_writes_the_plot_and_the_summary(tmp_path) -> None:
+    import json
+
+    from bvr_nodes import fly
+
+    assert fly.main(["--seconds", "4", "--out", str(tmp_path)]) == 0
+    result = json.loads((tmp_path / "flight.json").read_text())
+    assert result["steps"] == 20 and set(result["aircraft"]) == {"red", "blue"}
+    assert all(a["alive"] for a in result["aircraft"].values())
+    assert (tmp_path / "flight.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert fly.main(["--scenario", str(tmp_path / "absent.yaml")]) == 2

@@ -34,7 +34,8 @@ def _layer(inp: int, out: int, gain: float) -> nn.Linear:
 class ActorCritic(nn.Module):
     """Separate actor and critic MLPs with tanh activations and a state-independent log-std."""
 
-    def __init__(self, obs_dim: int = OBS_DIM, act_dim: int = ACT_DIM, hidden: int = 128) -> None:
+    def __init__(self, obs_dim: int = OBS_DIM, act_dim: int = ACT_DIM, hidden: int = 128,
+                 init_logstd: float = 0.0) -> None:
         super().__init__()
         g = float(np.sqrt(2.0))
         self.critic = nn.Sequential(
@@ -43,7 +44,7 @@ class ActorCritic(nn.Module):
         self.actor_mean = nn.Sequential(
             _layer(obs_dim, hidden, g), nn.Tanh(), _layer(hidden, hidden, g), nn.Tanh(),
             _layer(hidden, act_dim, 0.01))
-        self.actor_logstd = nn.Parameter(torch.zeros(1, act_dim))
+        self.actor_logstd = nn.Parameter(torch.full((1, act_dim), float(init_logstd)))
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:
         return self.critic(obs).squeeze(-1)

@@ -57,6 +57,8 @@ class Args:
     vf_coef: float = 0.5
     max_grad_norm: float = 0.5
     hidden: int = 128
+    init_logstd: float = 0.0
+    """initial log standard deviation of the Gaussian policy (the paper gives none)"""
     normalize_reward: bool = True
     out_dir: str = "runs"
     run_name: str = ""
@@ -127,7 +129,7 @@ def train(args: Args) -> str:
     torch.manual_seed(args.seed)
 
     envs = make_envs(args)
-    agent = ActorCritic(hidden=args.hidden)
+    agent = ActorCritic(hidden=args.hidden, init_logstd=args.init_logstd)
     optimizer = torch.optim.Adam(agent.parameters(), lr=args.learning_rate, eps=1e-5)
 
     start_update, global_step, wall_before = 1, 0, 0.0

@@ -12,12 +12,13 @@ Topics (``<ac>`` is each aircraft's ``name`` in the scenario, e.g. ``/red``; QoS
 | ``<ac>/odom`` | nav_msgs/Odometry | pub | every step (realtime: ``odom_rate_hz``) | pose in ``map`` (ENU m), twist in ``<ac>/base_link`` (FLU m/s, rad/s) |
 | ``<ac>/state`` | sensor_msgs/JointState | pub | as odom | every AircraftState field by name (altitude_m, mach, load_factor_g, ...) |
 | ``<ac>/sensors`` | sensor_msgs/JointState | pub | as odom, when the core has sensors | SensorReport fields by name (NaN = unknown) |
-| ``/engagement/events`` | std_msgs/String | pub | on event | JSON of each event: ``start``, ``crash``, ..., ``end`` |
-| ``/visualization/markers`` | visualization_msgs/MarkerArray | pub | ``marker_rate_hz`` (sim) | an arrow and a label per aircraft in ``map`` |
+| ``/engagement/events`` | std_msgs/String | pub | on event | JSON ``Event.as_dict()``: ``start``, the core's (``launch``, ``hit``, ``crash``, ``outcome``, ...), ``end`` |
+| ``/visualization/markers`` | visualization_msgs/MarkerArray | pub | ``marker_rate_hz`` (sim) | per aircraft an arrow and a label, per missile a sphere, in ``map`` |
 | ``/simulator/stats`` | sensor_msgs/JointState | pub | ``marker_rate_hz`` and at the end | counters by name (``red/rejected``, ...) |
 | ``<ac>/control`` | sensor_msgs/Joy | sub | - | axes [aileron, elevator, rudder, throttle], buttons [fire] |
 
-Every published message of step ``k`` is stamped ``k * 0.2 s`` exactly (integer ns).
+Every published message of step ``k`` is stamped ``k * 0.2 s`` exactly (integer ns); within a
+step the states go out first, then ``/clock``, then the step's events.
 
 Parameters (read-only, validated at start-up; a bad value exits non-zero naming it):
 
@@ -29,7 +30,9 @@ Parameters (read-only, validated at start-up; a bad value exits non-zero naming 
 
 Modes:
 
-- ``lockstep``: publish the state of step k, then wait until a ``<ac>/control`` whose
+- ``lockstep``: before step 0, wait up to ``startup_timeout_s`` until every AI aircraft's
+  ``<ac>/control`` has a publisher and ``<ac>/odom`` (or ``/clock``) a subscriber. Then publish
+  the state of step k, and wait until a ``<ac>/control`` whose
   ``header.stamp`` equals that state's stamp has arrived for every live ``ai: true``
   aircraft, then advance. A missing command past ``lockstep_timeout_s`` (wall) is logged,
   counted and the aircraft's last command held. Commands with another stamp are counted
@@ -44,7 +47,8 @@ reason, counted ``rejected``; in lockstep it still answers its step, the previou
 held); out-of-range axes are clamped and counted ``clamped``. ``buttons[0]`` is the trigger,
 passed to the core as held (the rules fire on it). The node stops when the core decides the
 outcome, at ``max_time_s`` or when no aircraft is left flying: it publishes an ``end`` event
-(reason, survivors, counters) and exits 0.
+(reason, survivors, counters) and exits 0. Exit codes: 0 engagement ended, 2 configuration
+error (one line on stderr naming the key or parameter), 130 interrupted (SIGINT/SIGTERM).
 """
 
 from __future__ import annotations
@@ -178,13 +182,10 @@ class SimulatorNode(Node):
         d = ParameterDescriptor(description=description, read_only=True)
         if lo is not None:
             d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
-        try:
-            value = self.declare_parameter(name, default, d).value
+        try:  # rclpy checks the type and the range against the descriptor
+            return self.declare_parameter(name, default, d).value
         except ParameterException as exc:
             raise ConfigError(f"parameter {name}: {exc}") from exc
-        if lo is not None and not lo <= value <= hi:  # rclpy only checks ranges on set
-            raise ConfigError(f"parameter {name}: {value} is out of range [{lo}, {hi}]")
-        return value
 
     def _warn(self, text: str) -> None:
         """Log a warning, but the same text at most once per wall second (a flood of bad
@@ -222,8 +223,7 @@ class SimulatorNode(Node):
         """
         ws = self._wait_set
         ws.clear_entities()
-        subs = list(self.control_sub.values())
-        for sub in subs:
+        for sub in self.control_sub.values():
             ws.add_subscription(sub.handle)
         ws.add_guard_condition(self._sigint.handle)
         ws.wait(max(0, int(timeout_s * 1e9)))
@@ -261,7 +261,11 @@ class SimulatorNode(Node):
             self._publish_stats(ns)
 
     def publish_event(self, event: Event) -> None:
-        self.events_pub.publish(String(data=json.dumps(event.as_dict())))
+        """One event on /engagement/events as JSON."""
+        # numpy scalars from the core (missile ids, ...) become plain JSON numbers.
+        data = json.dumps(event.as_dict(), default=lambda o: o.item() if hasattr(o, "item")
+                          else str(o))
+        self.events_pub.publish(String(data=data))
 
     def _publish_markers(self, ns: int) -> None:
         world, markers = self.world, []
@@ -415,8 +419,8 @@ def main(args: list[str] | None = None) -> int:
         print(f"simulator_node: configuration error: {exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
-        if node is not None:
-            node.get_logger().info(node.summary())
+        if node is not None:  # the context is already down: no /rosout, plain stderr
+            print(f"simulator_node: {node.summary()}", file=sys.stderr)
         return 130
     finally:
         if node is not None:

@@ -3,8 +3,9 @@
 Two F-16 fly head-on at 10 km, 70 km apart, each holding heading, altitude and speed with the
 scripted pilot. In the armed run each fires four missiles in the first 0.8 s (launch interval
 and envelope relaxed for the bench only), so eight missiles fly during the timed window
-(t = 2 s to 22 s: boost, sustain and coast). The unarmed run is the same world without
-trigger pulls. Only ``World.step`` is timed; the two worlds are stepped alternately and the
+(t = 2 s to 22 s: boost, sustain and coast, all midcourse). The unarmed run is the same
+world without trigger pulls; a third world integrates its missiles at the end-game rate all the
+way, the worst case. Only ``World.step`` is timed; the two worlds are stepped alternately and the
 window is repeated, keeping the best of each, so that other load on the machine affects both
 alike.
 
@@ -14,6 +15,7 @@ alike.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 
@@ -41,25 +43,25 @@ def scenario() -> Scenario:
                   "launch_range_head_on_m": 120000.0}})
 
 
-def run(worlds: dict[bool, World]) -> tuple[dict[bool, float], int]:
-    """Seconds per World.step over the timed window for the unarmed and armed world.
+def run(worlds: dict[str, World], armed_keys: tuple[str, ...]) -> tuple[dict[str, float], int]:
+    """Seconds per World.step over the timed window for each world, and missiles in flight.
 
-    The two worlds are stepped alternately, step by step, so that load from other processes
-    on the machine falls on both alike.
+    The worlds are stepped alternately, step by step, so that load from other processes on
+    the machine falls on all alike. The worlds named in ``armed_keys`` fire.
     """
     heading = {"red": math.radians(90.0), "blue": math.radians(270.0)}
     spent = dict.fromkeys(worlds, 0.0)
     for w in worlds.values():
         w.reset()
     for k in range(WARMUP_STEPS + TIMED_STEPS):
-        for armed, w in worlds.items():
+        for key, w in worlds.items():
             cmds = {n: hold_command(w.states[n], heading[n], ALT_M, 265.0) for n in heading}
-            fire = {"red": True, "blue": True} if armed and k < 4 else None
+            fire = {"red": True, "blue": True} if key in armed_keys and k < 4 else None
             t = time.perf_counter()
             w.step(cmds, fire)
             if k >= WARMUP_STEPS:
-                spent[armed] += time.perf_counter() - t
-    return {a: s / TIMED_STEPS for a, s in spent.items()}, worlds[True].bank.n
+                spent[key] += time.perf_counter() - t
+    return {a: s / TIMED_STEPS for a, s in spent.items()}, worlds[armed_keys[0]].bank.n
 
 
 def raw_jsbsim_step(world: World, steps: int = 200) -> float:
@@ -78,22 +80,27 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7, help="interleaved runs of each kind")
     args = parser.parse_args()
-    worlds = {False: World(scenario()), True: World(scenario())}
-    base, armed = [], []
+    # "endgame": every missile integrated at the end-game rate all the way (worst case).
+    sc = scenario()
+    endgame = dataclasses.replace(sc, weapons=dataclasses.replace(
+        sc.weapons, midcourse_substeps=sc.weapons.substeps))
+    worlds = {"none": World(sc), "armed": World(sc), "endgame": World(endgame)}
+    best = dict.fromkeys(worlds, math.inf)
     n_flying = 0
     for _ in range(args.repeats):
-        dt, n_flying = run(worlds)
-        base.append(dt[False])
-        armed.append(dt[True])
-    world = worlds[False]
+        dt, n_flying = run(worlds, armed_keys=("armed", "endgame"))
+        best = {k: min(best[k], dt[k]) for k in worlds}
+    world = worlds["none"]
     raw = raw_jsbsim_step(world)
-    b, a = min(base), min(armed)
+    b, a, e = best["none"], best["armed"], best["endgame"]
     print(f"raw JSBSim, 2 aircraft x {FRAMES_PER_STEP} frames: {raw * 1e6:7.1f} us")
     print(f"world step, no missiles:                {b * 1e6:7.1f} us")
-    print(f"world step, {n_flying} missiles in flight:        {a * 1e6:7.1f} us")
-    print(f"ratio 8 missiles / none:                {a / b:7.2f}  (target <= 1.5)")
+    print(f"world step, {n_flying} missiles in flight:        {a * 1e6:7.1f} us"
+          f"   ratio {a / b:5.2f}  (target <= 1.5)")
+    print(f"  same, all at the end-game rate:       {e * 1e6:7.1f} us   ratio {e / b:5.2f}")
     print(f"missile cost per missile per frame:     "
-          f"{(a - b) / max(n_flying, 1) / FRAMES_PER_STEP * 1e6:7.2f} us")
+          f"{(a - b) / max(n_flying, 1) / FRAMES_PER_STEP * 1e6:7.2f} us "
+          f"(end-game rate {(e - b) / max(n_flying, 1) / FRAMES_PER_STEP * 1e6:.2f} us)")
 
 
 if __name__ == "__main__":

@@ -101,7 +101,9 @@ class WeaponsConfig:
     | arm_time_s | s | fuze safe-arm delay after launch |
     | max_flight_time_s | s | miss when exceeded (guidance battery / thermal batteries) |
     | min_speed_mps | m/s | after motor burn-out, a missile slower than this is a miss |
-    | substeps | - | missile integration steps per 0.2 s agent step (12 = every JSBSim frame) |
+    | substeps | - | end-game integration steps per 0.2 s agent step (12 = every JSBSim frame) |
+    | midcourse_substeps | - | the same while every missile is farther than ``endgame_range_m`` |
+    | endgame_range_m | m | missile-target distance below which ``substeps`` applies |
     """
 
     # Wikipedia "AIM-120 AMRAAM" / FAS: 152 kg (335 lb) for AIM-120A/B, 161.5 kg for C-5+.
@@ -149,8 +151,14 @@ class WeaponsConfig:
     max_flight_time_s: float = field(default=120.0, metadata=_range(1.0, 1000.0))
     # Rationale: below ~Mach 0.8 a coasting AAM has no manoeuvre margin left.
     min_speed_mps: float = field(default=250.0, metadata=_range(0.0, 2000.0))
-    # 6 JSBSim frames per missile step (10 Hz); accuracy against the 60 Hz reference: missile.py.
+    # End-game: 6 JSBSim frames per missile step (10 Hz); midcourse: one per agent step (5 Hz,
+    # the datalink rate), where the command is smooth. Accuracy against the 60 Hz reference is
+    # tested (test/test_missile.py); scheme in bvr_nodes/core/missile.py.
     substeps: int = field(default=2, metadata={"choices": (1, 2, 3, 4, 6, 12)})
+    midcourse_substeps: int = field(default=1, metadata={"choices": (1, 2, 3, 4, 6, 12)})
+    # Rationale: >= the seeker range, so lock-on and the whole terminal phase run at the
+    # end-game rate (~8-15 s before impact at 1-2 km/s closing).
+    endgame_range_m: float = field(default=15000.0, metadata=_range(0.0, 1000000.0))
 
     def __post_init__(self) -> None:
         if len(self.drag_mach) != len(self.drag_cd0) or len(self.drag_mach) < 2:

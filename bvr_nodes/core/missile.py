@@ -45,24 +45,28 @@ LAG's per-missile, per-frame Python update costs ~150 us per missile per frame; 
 world first advances the aircraft over the whole agent step, then :meth:`MissileBank.step`
 advances every missile over the same interval ``[t0, t0 + dt]``:
 
-1. The targets' motion inside the step is reconstructed by cubic Hermite interpolation from
-   their positions and velocities at both ends (aircraft are not affected by missiles until a
-   hit, so the end state is known before the missiles move). Position error is O(dt^4 * jerk):
-   millimetres for a fighter over 0.2 s.
-2. Every missile is integrated with ``substeps`` fixed steps (default 4 = 20 Hz). Each substep
-   evaluates guidance, lift limit and drag once (zero-order hold, like a sampled autopilot), then
-   advances speed along the velocity (exact for the held tangential acceleration), turns the
-   velocity by the held normal acceleration without changing its length (no spurious energy
-   from the turn), and the position by the trapezoidal rule.
-3. Motor thrust is averaged exactly over each substep from the cumulative-impulse table, so
+1. The target's motion inside the step is the chord between its positions at both ends
+   (aircraft do not feel missiles until a hit, so the end state is known before the missiles
+   move). For a 9 g target the chord is within ``a dt^2 / 8`` = 0.45 m of the true path.
+2. Every missile is integrated with a fixed number of substeps: ``substeps`` (default 2,
+   10 Hz) once any missile is within ``endgame_range_m`` of its target, else
+   ``midcourse_substeps`` (default 1, 5 Hz = the datalink rate) while all are in a smooth
+   midcourse. Each substep evaluates guidance, lift limit and drag once (zero-order hold, like
+   a sampled autopilot), advances the speed along the velocity, turns the velocity by the held
+   normal acceleration without changing its length (no spurious energy from the turn) and the
+   position by the trapezoidal rule.
+3. Motor thrust is averaged exactly over each substep from the cumulative-impulse table, so a
    burn-out inside a substep delivers the right impulse.
 4. The fuze checks the closest approach of the missile-target relative motion, linear inside
-   each substep (both ends known), so no pass-through is missed at closing speeds of 2 km/s.
+   each substep, so no pass-through is missed at closing speeds of 2 km/s.
 
-Everything above is array arithmetic on ``(substeps + 1, 3, n)`` or ``(3, n)`` arrays:
-the cost is ~O(60) numpy calls per substep regardless of the number of missiles.
-``test/test_missile.py`` compares this scheme against a per-frame reference (60 Hz guidance
-and integration against the aircraft state read every JSBSim frame).
+All of it is array arithmetic with the per-missile scalars replicated on the 3 rows of the
+``(3, n)`` vectors (no broadcasting; a dot product is ``np.dot(ones(3, 3), a * b)``), about 55
+numpy calls per substep whatever the number of missiles, and a dozen per step for seeker and
+end-of-flight tests, most of them skipped while no missile is in the phase they concern.
+``test/test_missile.py`` compares the scheme with a per-frame reference (guidance, datalink and
+integration at 60 Hz against the target state read every JSBSim frame): closest approach
+within 0.1 m of the reference, paths within ~7 m over a 35 km flight.
 """
 
 from __future__ import annotations
@@ -204,6 +208,7 @@ class MissileBank:
     def __init__(self, cfg: WeaponsConfig) -> None:
         self.cfg = cfg
         self.substeps = cfg.substeps
+        self.midcourse_substeps = cfg.midcourse_substeps
         self.area_m2 = math.pi * cfg.diameter_m ** 2 / 4.0
         self.burn_time_s = cfg.boost_time_s + cfg.sustain_time_s
         # Cumulative impulse and mass are piecewise linear in time since launch.
@@ -219,6 +224,7 @@ class MissileBank:
         self._cd0 = np.asarray(cfg.drag_cd0, dtype=float)
         self._cos_gimbal = math.cos(math.radians(cfg.seeker_gimbal_deg))
         self._cos_search = math.cos(math.radians(cfg.seeker_search_deg))
+        self._endgame_r2 = cfg.endgame_range_m * cfg.endgame_range_m
         # Substep fractions of the step, shaped for broadcasting, for each allowed substep count.
         self._nodes_s, self._imp_s, self._mid_s = {}, {}, {}
         for k in (1, 2, 3, 4, 6, 12):
@@ -260,6 +266,7 @@ class MissileBank:
             setattr(self, name, np.zeros(0, dtype=_DTYPE.get(name, float)))
         self._n_locked = 0
         self._n_seeker_on = 0
+        self._endgame = False
         self._all_supported = True
         self._last_launch_s = -math.inf
 
@@ -290,6 +297,8 @@ class MissileBank:
             setattr(self, name, np.concatenate([arr, np.array([vals[name]], dtype=arr.dtype)]))
         self._all_supported = bool(self.supported.all())
         self._last_launch_s = max(self._last_launch_s, time_s)
+        d = np.asarray(track_pos, dtype=float) - np.asarray(pos, dtype=float)
+        self._endgame |= float(d @ d) < self._endgame_r2
 
     def _remove(self, gone: np.ndarray) -> None:
         keep = ~gone
@@ -347,7 +356,8 @@ class MissileBank:
         n = self.n
         if n == 0:
             return []
-        cfg, k_sub, dot, j3 = self.cfg, self.substeps, np.dot, _J3
+        cfg, dot, j3 = self.cfg, np.dot, _J3
+        k_sub = self.substeps if self._endgame else self.midcourse_substeps
         h = dt / k_sub
         nodes_s = self._nodes_s[k_sub]
         tgt, own = self.target, self.owner
@@ -443,6 +453,7 @@ class MissileBank:
         # the exact closest-approach test (relative motion linear inside each substep).
         los = tp1 - p
         rt2 = dot(j3, los * los)[0]
+        self._endgame = bool(np.count_nonzero(rt2 < self._endgame_r2))
         gate = cfg.fuze_radius_m + _FUZE_GATE_SPEED_MPS * dt
         tof1 = tof0[0] + dt
         t_alive = ac_alive[tgt]
@@ -475,7 +486,7 @@ class MissileBank:
         own, tgt = self.owner, self.target
         rs2 = cfg.seeker_range_m * cfg.seeker_range_m
         locked, seeker_on = self.locked, self.seeker_on
-        all_alive = bool(t_alive.all())
+        all_alive = np.count_nonzero(t_alive) == t_alive.shape[0]
         turn_on = np.dot(j3, to_aim * to_aim)[0] <= rs2
         if self._n_seeker_on:
             turn_on &= ~seeker_on

@@ -206,10 +206,13 @@ class World:
         self._alive_arr[self._index[name]] = False
 
     def _launches(self, t0: float, fire: dict[str, bool], out: list[Event]) -> None:
+        unknown = sorted(n for n in fire if n not in self._index)
+        if unknown:
+            raise KeyError(f"fire: unknown aircraft {unknown}")
         for name, pulled in fire.items():
             edge = bool(pulled) and not self._trigger.get(name, False)
             self._trigger[name] = bool(pulled)
-            if not pulled or name not in self._index:
+            if not pulled:
                 continue
             why = self._launch_refusal(name, t0)
             if why is not None:
@@ -231,9 +234,6 @@ class World:
             out.append(Event(t0, "launch", name, {
                 "missile_id": mid, "target": track.target, "range_m": round(track.range_m, 1),
                 "missiles_left": self.missiles_left[name]}))
-        if any(n not in self._index for n in fire):
-            unknown = sorted(n for n in fire if n not in self._index)
-            raise KeyError(f"fire: unknown aircraft {unknown}")
 
     def _launch_refusal(self, name: str, t0: float) -> str | None:
         """Why a trigger pull of ``name`` now launches nothing, or ``None`` if it launches."""

@@ -201,8 +201,8 @@ class MissileBank:
     """All missiles in flight, as arrays (``(3, n)`` vectors, ``(n,)`` scalars).
 
     Aircraft are referred to by index; the caller (the world) passes, for every aircraft,
-    its positions and velocities at both ends of the step, whether it is alive and what its
-    radar tracks (see :meth:`step`).
+    its positions at both ends of the step, whether it is alive and what its radar tracks
+    (see :meth:`step`).
     """
 
     def __init__(self, cfg: WeaponsConfig) -> None:

@@ -17,7 +17,7 @@ are NaN (no radar track → no target position), never zero.
 | datalink_active | 0/1 | own missile in flight that still needs midcourse support (G) |
 | guided_missile_bearing_rad | rad | compass bearing to own supported missile, G_az (NaN if none) |
 | inside_area | 0/1 | inside the operational-area boundary (F) |
-| launch_cue | 0/1 | track inside own launch envelope and a missile left (L) |
+| launch_cue | 0/1 | track inside own launch envelope, a missile left, launch interval elapsed (L) |
 | missiles_left | count | own missiles not yet fired |
 
 Sensor models (parameters in :class:`~bvr_nodes.core.config.SensorsConfig`):

@@ -99,12 +99,15 @@ def node_rtf(scenario_file: str, domain_id: int, timeout_s: float, driver: str) 
         if event["kind"] == "end":
             end.update(event)
 
-    if driver == "clock":
-        node.create_subscription(Clock, "/clock", answer_all, qos.CLOCK_QOS)
-    else:
-        for n in names:
+    for n in names:  # the simulator starts once every aircraft's odom has a listener
+        if driver == "clock":  # listens (raw bytes, no-op) but answers the tick below
+            node.create_subscription(Odometry, f"/{n}/odom", lambda _: None, qos.STATE_QOS,
+                                     raw=True)
+        else:
             node.create_subscription(Odometry, f"/{n}/odom", lambda m, n=n: answer(n, m),
                                      qos.STATE_QOS)
+    if driver == "clock":
+        node.create_subscription(Clock, "/clock", answer_all, qos.CLOCK_QOS)
     node.create_subscription(String, "/engagement/events", on_event, qos.EVENTS_QOS)
     executor = make_executor()
     executor.add_node(node)
@@ -159,9 +162,12 @@ def main() -> None:
         best = out[rtf.index(max(rtf))]
         timeouts = sum(v for k, v in best.items() if k.endswith("/timeouts"))
         label = {"clock": "/clock-driven", "odom": "odom-driven"}[driver]
+        cpu_us = 1e6 * best["cpu_time_s"] / best["steps"]
         print(f"simulator_node:    {max(rtf):9.0f}x real time ({statistics.median(rtf):.0f}x) in "
               f"lockstep, {label} driver ({best['executor']}), {best['steps']:.0f} steps, "
               f"{timeouts:.0f} timeouts" + (" (target >= 150x)" if driver == "clock" else ""))
+        print(f"                   simulator process CPU {cpu_us:.0f} us/step "
+              f"(CPU-bound limit {0.2e6 / cpu_us:.0f}x)")
     print("load average while measuring: " + ", ".join(f"{x:.1f}" for x in os.getloadavg())
           + f" on {os.cpu_count()} CPUs")
     sys.stdout.flush()

@@ -31,7 +31,7 @@ Parameters (read-only, validated at start-up; a bad value exits non-zero naming 
 Modes:
 
 - ``lockstep``: before step 0, wait up to ``startup_timeout_s`` until every AI aircraft's
-  ``<ac>/control`` has a publisher and ``<ac>/odom`` (or ``/clock``) a subscriber. Then publish
+  ``<ac>/control`` has a publisher and ``<ac>/odom`` a subscriber. Then publish
   the state of step k, and wait until a ``<ac>/control`` whose
   ``header.stamp`` equals that state's stamp has arrived for every live ``ai: true``
   aircraft, then advance. A missing command past ``lockstep_timeout_s`` (wall) is logged,
@@ -141,6 +141,7 @@ class SimulatorNode(Node):
         self.counts = {f"{n}/{c}": 0 for n in self.names for c in COUNTERS}
         self.current_ns = -1  # no stamp matches before step 0 is published
         self.wall_start = self.wall_end = time.monotonic()
+        self.cpu_start = self.cpu_end = time.process_time()
         self.end_reason = ""
 
         self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK_QOS)
@@ -282,11 +283,13 @@ class SimulatorNode(Node):
         self.marker_pub.publish(MarkerArray(markers=markers))
 
     def stats(self) -> dict[str, float]:
-        wall = max(1e-9, (self.wall_end if self.end_reason else time.monotonic())
-                   - self.wall_start)
+        """Counters and speed since step 0 (``cpu_time_s``: this process, all its threads)."""
+        ended = bool(self.end_reason)
+        wall = max(1e-9, (self.wall_end if ended else time.monotonic()) - self.wall_start)
+        cpu = (self.cpu_end if ended else time.process_time()) - self.cpu_start
         return {"steps": float(self.world.step_count), "sim_time_s": self.world.time_s,
                 "wall_time_s": wall, "real_time_factor": self.world.time_s / wall,
-                **{k: float(v) for k, v in self.counts.items()}}
+                "cpu_time_s": cpu, **{k: float(v) for k, v in self.counts.items()}}
 
     def _publish_stats(self, ns: int) -> None:
         self.stats_pub.publish(self._stats_enc.encode(ns, list(self.stats().values())))
@@ -298,9 +301,9 @@ class SimulatorNode(Node):
         deadline = time.monotonic() + self.startup_timeout_s
         waiting = [n for n in self.names if self.ai[n]]
         while waiting and time.monotonic() < deadline:
-            listening = self.clock_pub.get_subscription_count() > 0
+            # Per aircraft, so that step 0 reaches its own controller (same run every time).
             waiting = [n for n in waiting if self.control_sub[n].get_publisher_count() == 0
-                       or not (listening or self.odom_pub[n].get_subscription_count() > 0)]
+                       or self.odom_pub[n].get_subscription_count() == 0]
             if waiting:
                 self._wait(0.02)
         if waiting:
@@ -360,7 +363,7 @@ class SimulatorNode(Node):
             self._wait_for_controllers()
         self.publish_event(Event(0.0, "start", "", {
             "mode": self.scenario.mode, "seed": self.scenario.seed, "aircraft": self.names}))
-        self.wall_start = time.monotonic()
+        self.wall_start, self.cpu_start = time.monotonic(), time.process_time()
         period_s = AGENT_DT_S / self.scenario.realtime_factor
         self._publish_state()
         while not (reason := self._done()):
@@ -376,7 +379,7 @@ class SimulatorNode(Node):
             self._publish_state()
             for event in events:
                 self.publish_event(event)
-        self.wall_end = time.monotonic()
+        self.wall_end, self.cpu_end = time.monotonic(), time.process_time()
         self.end_reason = reason
         self._publish_stats(self.current_ns)
         stats = self.stats()
@@ -384,9 +387,9 @@ class SimulatorNode(Node):
             "reason": reason, "alive": [n for n in self.names if self.world.alive[n]],
             "stats": stats}))
         self.get_logger().info(self.summary())
-        # Make sure the last state and the end event reach every matched subscriber.
-        for pub in (self.events_pub, self.stats_pub, *self.odom_pub.values()):
-            pub.wait_for_all_acked(Duration(seconds=1.0))
+        # The end event must reach every matched subscriber before the process exits (the
+        # states need no wait: a reader acknowledges only on the writer's next heartbeat).
+        self.events_pub.wait_for_all_acked(Duration(seconds=1.0))
         return reason
 
     def summary(self) -> str:

@@ -183,6 +183,21 @@ def test_bad_commands_are_rejected_counted_and_the_sim_stays_finite(tmp_path, st
     assert "not finite" in log and "expected 4 axes" in log
 
 
+def test_a_missing_command_times_out_is_counted_and_never_hangs(tmp_path, start_node,
+                                                                pilot) -> None:
+    sim = start_node("simulator_node", "-p",
+                     f"scenario:={_scenario(tmp_path, lockstep_timeout_s=0.2)}")
+    for k in range(STEPS):  # only red answers; blue's controller is connected but silent
+        assert pilot.spin_until(lambda k=k: pilot.state_ready(k), 20.0), sim.stderr()[-2000:]
+        pilot.send("red", k, NEUTRAL)
+    assert pilot.spin_until(lambda: pilot.end() is not None, 20.0), sim.stderr()[-2000:]
+    assert sim.wait(20.0) == 0
+    stats = pilot.end()["stats"]
+    assert stats["blue/timeouts"] == STEPS  # (red's answers may be late on a busy machine)
+    assert pilot.clock == [STEP * k for k in range(STEPS + 1)]
+    assert "no command from ['blue']" in sim.stderr() + sim.stdout()
+
+
 @pytest.mark.parametrize(("change", "key"), [
     ({"aircraft": [{"name": "red", "model": "no_such_jet", "lat_deg": 30.0, "lon_deg": 120.0,
                     "altitude_m": 9000.0, "heading_deg": 0.0, "speed_mps": 300.0}]},

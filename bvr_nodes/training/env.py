@@ -72,6 +72,7 @@ class EnvConfig:
     | target_altitude_m | m | absolute range of altitude targets |
     | target_altitude_step_m | m | max change of the altitude target per draw |
     | target_speed_mps | m/s | range of speed targets |
+    | max_heading_change_rad | rad | targets are drawn at ±U(0, this) from the current heading; the trainer's curriculum raises it to π |
     | min_airspeed_mps | m/s | below this the aircraft has departed controlled flight |
     """
 
@@ -86,6 +87,7 @@ class EnvConfig:
     target_altitude_m: tuple[float, float] = (2000.0, 11000.0)
     target_altitude_step_m: float = 2000.0
     target_speed_mps: tuple[float, float] = (180.0, 400.0)
+    max_heading_change_rad: float = math.pi
     min_airspeed_mps: float = 60.0
     model: str = "f16"
     limits: LimitsConfig = field(default_factory=lambda: LimitsConfig(
@@ -132,6 +134,11 @@ class HeadingEnv(gym.Env):
         self.target = (0.0, 0.0, 0.0)
         self.row = 0.0
         self.steps = 0
+        self.max_heading_change_rad = self.config.max_heading_change_rad
+
+    def set_max_heading_change(self, value_rad: float) -> None:
+        """Curriculum hook (called through the vector env): widen the heading-change range."""
+        self.max_heading_change_rad = float(min(max(value_rad, 0.0), math.pi))
 
     # -- task -------------------------------------------------------------------------------
     def _draw_target(self, altitude_m: float) -> tuple[float, float, float]:
@@ -139,7 +146,9 @@ class HeadingEnv(gym.Env):
         lo, hi = c.target_altitude_m
         step = c.target_altitude_step_m
         alt = float(np.clip(altitude_m + rng.uniform(-step, step), lo, hi))
-        return (float(rng.uniform(0.0, 2.0 * math.pi)), alt, float(rng.uniform(*c.target_speed_mps)))
+        dpsi = rng.uniform(-self.max_heading_change_rad, self.max_heading_change_rad)
+        heading = float((self.state.heading_rad + dpsi) % (2.0 * math.pi))
+        return (heading, alt, float(rng.uniform(*c.target_speed_mps)))
 
     def set_target(self, heading_rad: float, altitude_m: float, speed_mps: float) -> None:
         """Override the current target (evaluation and experiments)."""

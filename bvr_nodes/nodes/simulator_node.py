@@ -63,6 +63,7 @@ import time
 from functools import partial
 
 import rclpy
+from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
@@ -151,7 +152,7 @@ class SimulatorNode(Node):
         self.stats_pub = self.create_publisher(JointState, "/simulator/stats", qos.STATS_QOS)
         self.odom_pub, self.state_pub, self.sensors_pub, self.control_sub = {}, {}, {}, {}
         for n in self.names:
-            self.odom_pub[n] = self.create_publisher(convert.Odometry, f"/{n}/odom",
+            self.odom_pub[n] = self.create_publisher(Odometry, f"/{n}/odom",
                                                      qos.STATE_QOS)
             self.state_pub[n] = self.create_publisher(JointState, f"/{n}/state", qos.STATE_QOS)
             if self.has_sensors:

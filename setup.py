@@ -14,6 +14,7 @@ TOOLS = {
     "bvr-train-actor": "bvr_nodes.training.train_actor:main",
     "bvr-eval-actor": "bvr_nodes.training.evaluate:main",
     "bvr-fly": "bvr_nodes.fly:main",
+    "bvr-acmi": "bvr_nodes.analysis.acmi:main",
 }
 
 

@@ -14,6 +14,8 @@ TOOLS = {
     "bvr-train-actor": "bvr_nodes.training.train_actor:main",
     "bvr-eval-actor": "bvr_nodes.training.evaluate:main",
     "bvr-fly": "bvr_nodes.fly:main",
+    "bvr-make-dataset": "bvr_nodes.training.dataset:main",
+    "bvr-train-tactics": "bvr_nodes.training.train_tactics:main",
     "bvr-acmi": "bvr_nodes.analysis.acmi:main",
 }
 

@@ -30,11 +30,10 @@ from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState, Joy
 
 from bvr_nodes.core import bayes, expert, frames
-from bvr_nodes.core.maneuvers import MANEUVER_NAMES, Maneuver, Setpoint
+from bvr_nodes.core.maneuvers import MANEUVER_NAMES, Setpoint
 from bvr_nodes.core.situation import Situation, assess
 from bvr_nodes.nodes import convert, share_path
 from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, STATE_QOS
-from bvr_nodes.nodes.tactics_node import DecisionGate
 
 BIN = Path(sys.executable).parent
 #: Own domain per test process (the recorder test uses 60..89).
@@ -44,50 +43,7 @@ STEP = convert.STEP_NS
 NEUTRAL_AXES = [0.0, 0.0, 0.0, 0.7]  # aileron, elevator, rudder, throttle
 
 
-# --- DecisionGate (ROS-free) -----------------------------------------------------------------
-
-def _post(best: str, p: float = 0.6, second: str | None = None, q: float = 0.0) -> dict:
-    """A posterior with ``p`` on ``best``, ``q`` on ``second`` and the rest spread evenly."""
-    rest = [m for m in MANEUVER_NAMES if m not in (best, second)]
-    out = {m: (1.0 - p - q) / len(rest) for m in rest}
-    out[best] = p
-    if second is not None:
-        out[second] = q
-    return out
-
-
-def test_gate_decides_at_the_period_with_hysteresis() -> None:
-    gate = DecisionGate(period_ns=5 * STEP, hysteresis=0.1)
-    da, ce = Maneuver.DIRECTIONAL_ATTACK.value, Maneuver.CLIMBING_EXPANSION.value
-    assert gate.update(0, _post(da)) == (Maneuver.DIRECTIONAL_ATTACK, "first")
-    # Between decisions a clearly better maneuver waits for the next decision.
-    assert gate.update(1 * STEP, _post(ce, 0.9)) == (Maneuver.DIRECTIONAL_ATTACK, "hold")
-    assert gate.update(4 * STEP, _post(ce, 0.9)) == (Maneuver.DIRECTIONAL_ATTACK, "hold")
-    # At the decision: a margin of 0.05 is inside the hysteresis, so it keeps (and restarts
-    # the period), ...
-    assert gate.update(5 * STEP, _post(ce, 0.45, da, 0.40)) == (Maneuver.DIRECTIONAL_ATTACK,
-                                                                  "keep")
-    assert gate.update(9 * STEP, _post(ce, 0.9)) == (Maneuver.DIRECTIONAL_ATTACK, "hold")
-    # ... a margin of 0.3 switches.
-    assert gate.update(10 * STEP, _post(ce, 0.6, da, 0.3)) == (Maneuver.CLIMBING_EXPANSION,
-                                                                 "switch")
-
-
-def test_gate_tail_escape_preempts_and_leaves_only_at_a_decision() -> None:
-    gate = DecisionGate(period_ns=5 * STEP, hysteresis=0.1)
-    te, sm = Maneuver.TAIL_ESCAPE.value, Maneuver.S_MANEUVER.value
-    gate.update(0, _post(sm))
-    assert gate.update(STEP, _post(te, 0.4, sm, 0.35)) == (Maneuver.TAIL_ESCAPE, "preempt")
-    assert gate.update(2 * STEP, _post(sm, 0.9)) == (Maneuver.TAIL_ESCAPE, "hold")
-    assert gate.update(6 * STEP, _post(sm, 0.9)) == (Maneuver.S_MANEUVER, "switch")
-
-
-def test_gate_period_zero_decides_every_step_and_restarts_on_a_time_jump() -> None:
-    gate = DecisionGate(period_ns=0, hysteresis=0.0)
-    da, wl = Maneuver.DIRECTIONAL_ATTACK.value, Maneuver.WEAPON_LAUNCH.value
-    assert gate.update(10 * STEP, _post(da))[0] is Maneuver.DIRECTIONAL_ATTACK
-    assert gate.update(11 * STEP, _post(wl)) == (Maneuver.WEAPON_LAUNCH, "switch")
-    assert gate.update(0, _post(da, 0.3, wl, 0.29)) == (Maneuver.DIRECTIONAL_ATTACK, "restart")
+# The DecisionGate itself is tested in test_tactics_core.py (it lives in the core now).
 
 
 # --- helpers ---------------------------------------------------------------------------------

@@ -1,11 +1,9 @@
 """tactics_node: the tactic layer (paper section 2.3) — situation → maneuver → setpoint.
 
-Every ``situation`` is turned into a posterior over the six maneuvers of Table 1 (the Bayesian
-network, :class:`~bvr_nodes.core.bayes.TacticSelector`, or the expert rules,
-:func:`~bvr_nodes.core.expert.choose`, as a one-hot posterior); :class:`DecisionGate` decides
-whether the aircraft keeps its maneuver or switches; the maneuver library
-(:func:`~bvr_nodes.core.maneuvers.setpoint`) turns the flown maneuver and *this* situation into
-the setpoint, every step, because headings (T_az, M_az, G_az, the S pattern) move with it.
+A thin adapter over :class:`~bvr_nodes.core.tactics.Tactician` (the policy, the
+:class:`~bvr_nodes.core.tactics.DecisionGate` and the maneuver library, all in the core): every
+``situation`` message is converted, decided, and its setpoint and posterior published with the
+situation's stamp.
 
 Topics (relative: ``tactics_node --ros-args -r __ns:=/red`` decides for red; QoS
 :data:`~bvr_nodes.nodes.qos.CHAIN_QOS`)
@@ -28,21 +26,16 @@ unreadable file exits 2 with one stderr line naming the parameter)
 | ``decision_period_s`` | double [0, 600] | 1.0 | sim seconds between decisions, measured on the situation stamps; 0 = every step |
 | ``hysteresis`` | double [0, 1] | 0.1 | posterior margin a new maneuver needs over the flown one to replace it |
 
-Decision rule (:class:`DecisionGate`): the first situation decides the argmax. After that, at
-a *decision* — the first situation stamped at least ``decision_period_s`` after the last
-decision — the argmax replaces the flown maneuver only if its posterior exceeds the flown
-one's by more than ``hysteresis``. Between decisions the flown maneuver is kept, except that
-Tail Escape (safety-critical: a missile is on us) pre-empts at once whenever it is the argmax.
-A situation stamped earlier than the last decision (a new engagement) starts afresh. The
-``tactic`` posterior is the policy's of each step; the flown maneuver is logged when it
-changes. A situation with unknown field names is rejected (logged, counted; no setpoint).
+Decision rule: see :mod:`bvr_nodes.core.tactics` (decision period, hysteresis, Tail Escape
+pre-emption, restart on a time jump). The ``tactic`` posterior is the policy's of each step; the
+flown maneuver is logged when it changes. A situation with unknown field names is rejected
+(logged, counted; no setpoint).
 """
 
 from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Mapping
 from pathlib import Path
 
 import rclpy
@@ -53,55 +46,27 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from bvr_nodes.core import expert
 from bvr_nodes.core.bayes import TacticSelector
 from bvr_nodes.core.config import ConfigError, to_dict
-from bvr_nodes.core.maneuvers import MANEUVER_NAMES, Maneuver, ManeuverConfig, Setpoint, setpoint
+from bvr_nodes.core.maneuvers import MANEUVER_NAMES, ManeuverConfig, Setpoint
 from bvr_nodes.core.situation import Situation
+from bvr_nodes.core.tactics import (
+    DECISION_PERIOD_RANGE_S,
+    HYSTERESIS_RANGE,
+    POLICIES,
+    DecisionGate,
+    Tactician,
+)
 from bvr_nodes.models import model_path
 from bvr_nodes.nodes import convert
 from bvr_nodes.nodes.qos import CHAIN_QOS
 
-POLICIES = ("bayes", "expert")
+__all__ = ["DecisionGate", "TacticsNode", "main"]  # DecisionGate: re-exported from the core
+
 DEFAULT_NETWORK = model_path("tactics.bif")
 #: Network metadata keys logged at start-up (the rest, e.g. the confusion matrix, stays in
 #: the ``.json``).
 METADATA_LOGGED = ("data_size", "prior", "seed", "accuracy")
-
-
-class DecisionGate:
-    """When to re-decide and whether to switch (module docstring, "Decision rule"). ROS-free.
-
-    ``period_ns``: sim ns between decisions; ``hysteresis``: posterior margin to switch.
-    """
-
-    def __init__(self, period_ns: int, hysteresis: float) -> None:
-        self.period_ns = period_ns
-        self.hysteresis = hysteresis
-        self.current: Maneuver | None = None
-        self.last_decision_ns: int | None = None
-
-    def update(self, stamp_ns: int, posterior: Mapping[str, float]) -> tuple[Maneuver, str]:
-        """The maneuver to fly at ``stamp_ns`` and why: ``first``, ``restart``, ``preempt``,
-        ``switch``, ``keep`` (a decision that kept it) or ``hold`` (between decisions)."""
-        # Ties go to the first maneuver in Table 1 order, as in TacticSelector.decide.
-        best = Maneuver(max(MANEUVER_NAMES, key=lambda m: posterior[m]))
-        if self.current is None or self.last_decision_ns is None \
-                or stamp_ns < self.last_decision_ns:
-            why = "first" if self.current is None else "restart"
-            return self._set(best, stamp_ns, why)
-        if best is Maneuver.TAIL_ESCAPE and self.current is not Maneuver.TAIL_ESCAPE:
-            return self._set(best, stamp_ns, "preempt")
-        if stamp_ns - self.last_decision_ns < self.period_ns:
-            return self.current, "hold"
-        if best is not self.current \
-                and posterior[best] > posterior[self.current] + self.hysteresis:
-            return self._set(best, stamp_ns, "switch")
-        return self._set(self.current, stamp_ns, "keep")
-
-    def _set(self, maneuver: Maneuver, stamp_ns: int, why: str) -> tuple[Maneuver, str]:
-        self.current, self.last_decision_ns = maneuver, stamp_ns
-        return maneuver, why
 
 
 class TacticsNode(Node):
@@ -112,33 +77,35 @@ class TacticsNode(Node):
         policy = self._declare("policy", "bayes", f"tactic policy, one of {POLICIES}")
         network = self._declare("network_path", DEFAULT_NETWORK,
                                 "fitted tactic network (.bif/.xmlbif); used by policy 'bayes'")
-        self.soft = self._declare("soft_evidence", False,
-                                  "bayes: scores as membership degrees (virtual evidence)")
+        soft = self._declare("soft_evidence", False,
+                             "bayes: scores as membership degrees (virtual evidence)")
         config_path = self._declare("maneuver_config", "",
                                     "YAML of ManeuverConfig keys; empty = the defaults")
         period_s = self._declare("decision_period_s", 1.0,
-                                 "sim seconds between decisions (0 = every step)", 0.0, 600.0)
+                                 "sim seconds between decisions (0 = every step)",
+                                 *DECISION_PERIOD_RANGE_S)
         hysteresis = self._declare("hysteresis", 0.1, "posterior margin a new maneuver needs "
-                                   "over the flown one (Tail Escape pre-empts)", 0.0, 1.0)
+                                   "over the flown one (Tail Escape pre-empts)",
+                                   *HYSTERESIS_RANGE)
         if policy not in POLICIES:
             raise ConfigError(f"parameter policy: {policy!r} is not one of {POLICIES}")
-        self.selector = _load_network(network) if policy == "bayes" else None
-        self.config = _load_maneuver_config(config_path)
-        self.gate = DecisionGate(round(period_s * convert.NS_PER_S), hysteresis)
+        selector = _load_network(network) if policy == "bayes" else None
+        self.tactician = Tactician(policy, selector, soft_evidence=soft,
+                                   config=_load_maneuver_config(config_path),
+                                   decision_period_s=period_s, hysteresis=hysteresis)
         self.rejected = 0
         self.setpoint_pub = self.create_publisher(JointState, "setpoint", CHAIN_QOS)
         self.tactic_pub = self.create_publisher(JointState, "tactic", CHAIN_QOS)
         self.create_subscription(JointState, "situation", self.on_situation, CHAIN_QOS)
-        if self.selector is not None:
-            meta = {k: self.selector.metadata[k] for k in METADATA_LOGGED
-                    if k in self.selector.metadata}
+        if selector is not None:
+            meta = {k: selector.metadata[k] for k in METADATA_LOGGED if k in selector.metadata}
             source = f"network {network} {json.dumps(meta)}"
         else:
             source = "expert rules"
         self.get_logger().info(
             f"deciding for {self.get_namespace()} with {source}; every {period_s} s, "
-            f"hysteresis {hysteresis}, soft evidence {self.soft}; "
-            f"maneuvers {json.dumps(to_dict(self.config))}")
+            f"hysteresis {hysteresis}, soft evidence {soft}; "
+            f"maneuvers {json.dumps(to_dict(self.tactician.config))}")
 
     def _declare(self, name: str, default: str | bool | float, description: str,
                  lo: float | None = None, hi: float | None = None) -> str | bool | float:
@@ -163,24 +130,14 @@ class TacticsNode(Node):
                                    throttle_duration_sec=1.0)
             return
         stamp = convert.time_to_ns(msg.header.stamp)
-        posterior = self.posterior(sit)
-        before = self.gate.current
-        maneuver, why = self.gate.update(stamp, posterior)
-        if maneuver is not before:
-            self.get_logger().info(f"t={stamp / convert.NS_PER_S:.1f} s: {why} → {maneuver} "
-                                   f"(P={posterior[maneuver]:.2f})")
-        sp: Setpoint = setpoint(maneuver, sit, self.config)
+        d = self.tactician.decide(sit, stamp)
+        if d.changed:
+            self.get_logger().info(f"t={stamp / convert.NS_PER_S:.1f} s: {d.why} → {d.maneuver} "
+                                   f"(P={d.posterior[d.maneuver]:.2f})")
         self.setpoint_pub.publish(convert.named_vector_to_joint_state(
-            Setpoint.field_names(), sp.as_floats(), stamp))
+            Setpoint.field_names(), d.setpoint.as_floats(), stamp))
         self.tactic_pub.publish(convert.named_vector_to_joint_state(
-            MANEUVER_NAMES, [posterior[m] for m in MANEUVER_NAMES], stamp))
-
-    def posterior(self, sit: Situation) -> dict[str, float]:
-        """P(maneuver | situation) by name: the network's, or the expert's one-hot choice."""
-        if self.selector is not None:
-            return self.selector.decide(sit, soft=self.soft)[1]
-        choice = expert.choose(sit)
-        return {m: float(m == choice.value) for m in MANEUVER_NAMES}
+            MANEUVER_NAMES, [d.posterior[m] for m in MANEUVER_NAMES], stamp))
 
 
 def _load_network(path: str) -> TacticSelector:

@@ -1,0 +1,197 @@
+"""The tactic layer (paper section 2.3), ROS-free: situation → posterior → maneuver → setpoint.
+
+One :meth:`Tactician.decide` per situation (every 0.2 s agent step):
+
+| order | what | where |
+| --- | --- | --- |
+| 1 | posterior P(maneuver given situation): the Bayesian network (hard or soft evidence) or the expert rules as a one-hot posterior | :class:`~bvr_nodes.core.bayes.TacticSelector`, :func:`~bvr_nodes.core.expert.choose` |
+| 2 | keep the flown maneuver or switch | :class:`DecisionGate` |
+| 3 | setpoint of the flown maneuver in *this* situation (headings move with it) | :func:`~bvr_nodes.core.maneuvers.setpoint` |
+
+Policies:
+
+| policy | posterior | needs |
+| --- | --- | --- |
+| ``bayes`` | the network's, full / partial (NaN inputs left out) or, with ``soft_evidence``, the four scores as membership degrees (virtual evidence) | a fitted :class:`~bvr_nodes.core.bayes.TacticSelector` |
+| ``expert`` | 1 on the expert's maneuver, 0 elsewhere | nothing |
+
+Decision rule (:class:`DecisionGate`): the first situation decides the argmax. After that, at a
+*decision* — the first situation stamped at least ``decision_period_s`` after the last
+decision — the argmax replaces the flown maneuver only if its posterior exceeds the flown
+one's by more than ``hysteresis``. Between decisions the flown maneuver is kept, except that
+Tail Escape (safety-critical: a missile is on us) pre-empts at once whenever it is the argmax.
+A situation stamped earlier than the last decision (a new engagement) starts afresh. Ties in
+the argmax go to the first maneuver in Table 1 order. Stamps are integer nanoseconds of sim
+time, as on the topics (step ``k`` is ``k × 200 000 000`` ns).
+
+This is what ``tactics_node`` runs per ``<ac>/situation`` message and what the in-process
+runner (:mod:`bvr_nodes.core.runner`) runs per step, so both decide identically.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from bvr_nodes.core import expert
+from bvr_nodes.core.bayes import TacticSelector
+from bvr_nodes.core.maneuvers import (
+    MANEUVER_NAMES,
+    MANEUVERS,
+    Maneuver,
+    ManeuverConfig,
+    Setpoint,
+    setpoint,
+)
+from bvr_nodes.core.situation import Situation
+
+POLICIES: tuple[str, ...] = ("bayes", "expert")
+NS_PER_S = 1_000_000_000
+#: Limits of the gate parameters (the node declares the same ranges).
+DECISION_PERIOD_RANGE_S = (0.0, 600.0)
+HYSTERESIS_RANGE = (0.0, 1.0)
+
+#: One-hot posteriors of the expert, built once (copied per call: callers may keep them).
+_ONE_HOT: dict[Maneuver, dict[str, float]] = {
+    m: {n: float(n == m.value) for n in MANEUVER_NAMES} for m in MANEUVERS}
+
+
+class DecisionGate:
+    """When to re-decide and whether to switch (module docstring, "Decision rule").
+
+    | argument | unit | meaning |
+    | --- | --- | --- |
+    | period_ns | ns (sim) | time between decisions; 0 = every situation |
+    | hysteresis | - | posterior margin a new maneuver needs over the flown one |
+
+    :meth:`update` returns the maneuver to fly and why:
+
+    | why | when |
+    | --- | --- |
+    | ``first`` | the first situation |
+    | ``restart`` | a stamp earlier than the last decision (a new engagement) |
+    | ``preempt`` | Tail Escape is the argmax and not flown yet (any time) |
+    | ``switch`` | a decision, the argmax beats the flown maneuver by more than the hysteresis |
+    | ``keep`` | a decision that kept the flown maneuver (the period restarts) |
+    | ``hold`` | between decisions |
+    """
+
+    def __init__(self, period_ns: int, hysteresis: float) -> None:
+        self.period_ns = period_ns
+        self.hysteresis = hysteresis
+        self.current: Maneuver | None = None
+        self.last_decision_ns: int | None = None
+
+    def reset(self) -> None:
+        """Forget the flown maneuver: the next situation decides afresh (``first``)."""
+        self.current = None
+        self.last_decision_ns = None
+
+    def update(self, stamp_ns: int, posterior: Mapping[str, float]) -> tuple[Maneuver, str]:
+        """The maneuver to fly at ``stamp_ns`` and why (class table)."""
+        # Ties go to the first maneuver in Table 1 order, as in TacticSelector.decide.
+        best = Maneuver(max(MANEUVER_NAMES, key=lambda m: posterior[m]))
+        if self.current is None or self.last_decision_ns is None \
+                or stamp_ns < self.last_decision_ns:
+            why = "first" if self.current is None else "restart"
+            return self._set(best, stamp_ns, why)
+        if best is Maneuver.TAIL_ESCAPE and self.current is not Maneuver.TAIL_ESCAPE:
+            return self._set(best, stamp_ns, "preempt")
+        if stamp_ns - self.last_decision_ns < self.period_ns:
+            return self.current, "hold"
+        if best is not self.current \
+                and posterior[best] > posterior[self.current] + self.hysteresis:
+            return self._set(best, stamp_ns, "switch")
+        return self._set(self.current, stamp_ns, "keep")
+
+    def _set(self, maneuver: Maneuver, stamp_ns: int, why: str) -> tuple[Maneuver, str]:
+        self.current, self.last_decision_ns = maneuver, stamp_ns
+        return maneuver, why
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """What the tactic layer made of one situation.
+
+    | field | meaning |
+    | --- | --- |
+    | maneuver | the maneuver flown from now on |
+    | why | the gate's reason (:class:`DecisionGate` table) |
+    | changed | ``maneuver`` differs from the one flown before (always true for ``first``) |
+    | posterior | P(maneuver given this situation) by name, Table 1 order, sums to 1 |
+    | setpoint | heading / altitude / speed / ROW / fire for the actor |
+    """
+
+    maneuver: Maneuver
+    why: str
+    changed: bool
+    posterior: dict[str, float]
+    setpoint: Setpoint
+
+
+class Tactician:
+    """Policy + :class:`DecisionGate` + maneuver library for one aircraft (module docstring).
+
+    | argument | default | meaning |
+    | --- | --- | --- |
+    | policy | ``bayes`` | ``bayes`` or ``expert`` (:data:`POLICIES`) |
+    | selector | ``None`` | the fitted network; required for ``bayes``, ignored for ``expert`` |
+    | soft_evidence | false | ``bayes``: the scores as membership degrees (virtual evidence) |
+    | config | :class:`ManeuverConfig` defaults | maneuver library parameters |
+    | decision_period_s | 1.0 | sim s between decisions, [0, 600]; 0 = every step |
+    | hysteresis | 0.1 | posterior margin to switch, [0, 1] |
+
+    A wrong policy, a missing network or an out-of-range value raises ``ValueError`` naming
+    the argument.
+    """
+
+    def __init__(self, policy: str = "bayes", selector: TacticSelector | None = None, *,
+                 soft_evidence: bool = False, config: ManeuverConfig | None = None,
+                 decision_period_s: float = 1.0, hysteresis: float = 0.1) -> None:
+        if policy not in POLICIES:
+            raise ValueError(f"policy: {policy!r} is not one of {POLICIES}")
+        if policy == "bayes" and selector is None:
+            raise ValueError("selector: policy 'bayes' needs a fitted network")
+        lo, hi = DECISION_PERIOD_RANGE_S
+        if not lo <= decision_period_s <= hi:
+            raise ValueError(f"decision_period_s: {decision_period_s} is out of range [{lo}, {hi}]")
+        lo, hi = HYSTERESIS_RANGE
+        if not lo <= hysteresis <= hi:
+            raise ValueError(f"hysteresis: {hysteresis} is out of range [{lo}, {hi}]")
+        self.policy = policy
+        self.selector = selector if policy == "bayes" else None
+        self.soft_evidence = bool(soft_evidence)
+        self.config = config or ManeuverConfig()
+        self.decision_period_s = float(decision_period_s)
+        self.hysteresis = float(hysteresis)
+        self.gate = DecisionGate(round(decision_period_s * NS_PER_S), hysteresis)
+
+    @classmethod
+    def from_network(cls, path: str | Path, **kwargs: object) -> Tactician:
+        """A ``bayes`` tactician on the network at ``path`` (``.bif``/``.xmlbif``, its
+        ``.json`` beside it); ``kwargs`` as for the constructor. ``ValueError`` on a bad file."""
+        return cls("bayes", TacticSelector.load(path), **kwargs)  # type: ignore[arg-type]
+
+    @property
+    def current(self) -> Maneuver | None:
+        """The maneuver flown now (``None`` before the first situation)."""
+        return self.gate.current
+
+    def reset(self) -> None:
+        """A new engagement: the next situation decides afresh."""
+        self.gate.reset()
+
+    def posterior(self, situation: Situation) -> dict[str, float]:
+        """P(maneuver given ``situation``) by name: the network's, or the expert's one-hot."""
+        if self.selector is not None:
+            return self.selector.posterior(situation, soft=self.soft_evidence)
+        return dict(_ONE_HOT[expert.choose(situation)])
+
+    def decide(self, situation: Situation, stamp_ns: int) -> Decision:
+        """Posterior → gate → setpoint for ``situation`` stamped ``stamp_ns`` (sim ns)."""
+        posterior = self.posterior(situation)
+        before = self.gate.current
+        maneuver, why = self.gate.update(stamp_ns, posterior)
+        return Decision(maneuver, why, maneuver is not before, posterior,
+                        setpoint(maneuver, situation, self.config))

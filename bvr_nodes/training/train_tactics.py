@@ -1,0 +1,223 @@
+"""``bvr-train-tactics``: fit the Bayesian tactic network on the expert dataset and score it.
+
+Reads a dataset written by ``bvr-make-dataset`` (``dataset.csv`` + ``dataset.json``), fits a
+:class:`~bvr_nodes.core.bayes.TacticSelector` (Bayesian estimation, Dirichlet prior
+:class:`~bvr_nodes.core.bayes.PriorConfig`) on the **train** engagements and evaluates it on the
+held-out **test** engagements against the expert's label:
+
+| figure | evidence given to the network |
+| --- | --- |
+| ``full`` | every known hard state of the row (a missing track is already unknown) |
+| ``track_missing`` | as ``full`` but the four scores S_A, S_H, S_V, S_D removed (unknown): the radar track's numbers lost while the binaries stay |
+| ``soft`` | the scores as membership degrees (virtual evidence, the ``mu_*`` columns), the binaries hard |
+| ``train_full`` | ``full`` on the training rows (for reference) |
+
+Each figure: accuracy, per-class recall (NaN for a class without test rows) and the confusion
+matrix (rows: expert, columns: network, :data:`~bvr_nodes.core.maneuvers.MANEUVER_NAMES` order).
+
+Outputs ``<out>.bif``, ``<out>.xmlbif`` and ``<out>.json`` (default ``--out`` is the shipped
+``bvr_nodes/models/tactics``); the metadata holds the data size, the prior, ``accuracy`` (the
+three held-out accuracies), ``evaluation`` (everything above), the dataset's sidecar (without
+its per-engagement list) and a BIF / XMLBIF round-trip check (largest posterior difference on
+the test rows after reloading both files). Beside the model the sidecar itself is copied as
+``<out>_dataset.json``.
+
+Usage: ``bvr-train-tactics [--dataset out/tactics_dataset] [--out bvr_nodes/models/tactics]
+[--prior backoff] [--seed 0]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bvr_nodes.core import fuzzy
+from bvr_nodes.core.bayes import PriorConfig, TacticSelector
+from bvr_nodes.core.config import ConfigError
+from bvr_nodes.core.maneuvers import MANEUVER_NAMES
+from bvr_nodes.models import model_path
+from bvr_nodes.training.dataset import read_rows
+
+Hard = dict[str, str | None]
+Soft = dict[str, dict[str, float]]
+DEFAULT_OUT = model_path("tactics")
+TARGET_ACCURACY = 0.90
+
+
+def hard_evidence(row: Mapping[str, str]) -> Hard:
+    """Hard state of every network variable from a CSV row (``None`` = unknown)."""
+    return {v: (row[v] or None) for v in fuzzy.VARIABLES}
+
+
+def soft_evidence(row: Mapping[str, str]) -> tuple[Hard, Soft]:
+    """(hard binaries, score membership degrees) from a CSV row, as
+    :meth:`TacticSelector.evidence` builds them with ``soft=True``."""
+    hard: Hard = {v: (row[v] or None) for v in fuzzy.BINARY_VARIABLES}
+    virtual: Soft = {}
+    for v in fuzzy.SCORE_VARIABLES:
+        cells = {s: row[f"mu_{v}_{s}"] for s in fuzzy.STATES[v]}
+        if all(cells.values()):
+            virtual[v] = {s: float(x) for s, x in cells.items()}
+    return hard, virtual
+
+
+def without_track(evidence: Hard) -> Hard:
+    """The same evidence with the four scores unknown."""
+    return {v: (None if v in fuzzy.SCORE_VARIABLES else s) for v, s in evidence.items()}
+
+
+def score(selector: TacticSelector, evidence: Sequence[tuple[Hard, Soft | None]],
+          labels: Sequence[str]) -> dict[str, Any]:
+    """Accuracy, per-class recall (``None`` without support: JSON has no NaN) and the
+    confusion matrix (rows: true, columns: predicted)."""
+    n = len(MANEUVER_NAMES)
+    pos = {m: i for i, m in enumerate(MANEUVER_NAMES)}
+    confusion = np.zeros((n, n), dtype=int)
+    for (hard, virtual), label in zip(evidence, labels):
+        pred = selector.predict(hard, virtual)
+        confusion[pos[label], pos[pred.value]] += 1
+    total = int(confusion.sum())
+    support = confusion.sum(axis=1)
+    return {
+        "n": total,
+        "accuracy": float(np.trace(confusion) / total) if total else None,
+        "recall": {m: (float(confusion[i, i] / support[i]) if support[i] else None)
+                   for i, m in enumerate(MANEUVER_NAMES)},
+        "support": {m: int(support[i]) for i, m in enumerate(MANEUVER_NAMES)},
+        "confusion": confusion.tolist(),
+        "labels": list(MANEUVER_NAMES),
+    }
+
+
+def round_trip(selector: TacticSelector, paths: Mapping[str, Path],
+               evidence: Sequence[tuple[Hard, Soft | None]]) -> dict[str, float]:
+    """Largest |posterior difference| after reloading each saved file, over ``evidence``."""
+    out = {}
+    for kind in ("bif", "xmlbif"):
+        other = TacticSelector.load(paths[kind])
+        worst = 0.0
+        for hard, virtual in evidence:
+            known = {v: s for v, s in hard.items() if s is not None}
+            a = selector.posterior_array(known, virtual)
+            b = other.posterior_array(known, virtual)
+            worst = max(worst, float(np.max(np.abs(a - b))))
+        out[kind] = worst
+    return out
+
+
+def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
+          prior: PriorConfig | None = None, seed: int = 0, command: str = "",
+          round_trip_rows: int = 2000) -> dict[str, Any]:
+    """Fit on the train split, evaluate on the test split, save; returns the metadata."""
+    dataset_dir = Path(dataset_dir)
+    sidecar_path = dataset_dir / "dataset.json"
+    try:
+        sidecar = json.loads(sidecar_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"--dataset: cannot read {sidecar_path}: {exc}") from exc
+    try:
+        rows = read_rows(dataset_dir / sidecar.get("csv", "dataset.csv"))
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"--dataset: {exc}") from exc
+    train_rows = [r for r in rows if r["split"] == "train"]
+    test_rows = [r for r in rows if r["split"] == "test"]
+    if not train_rows or not test_rows:
+        raise ConfigError(f"--dataset: needs train and test rows, got {len(train_rows)} train "
+                          f"and {len(test_rows)} test")
+    prior = prior or PriorConfig()
+    t0 = time.perf_counter()
+    train_ev = [hard_evidence(r) for r in train_rows]
+    train_y = [r["expert_maneuver"] for r in train_rows]
+    summary = {k: v for k, v in sidecar.items() if k != "per_engagement"}
+    selector = TacticSelector.fit(train_ev, train_y, prior, seed, metadata={
+        "dataset": summary, "command": command})
+    fit_s = time.perf_counter() - t0
+
+    test_y = [r["expert_maneuver"] for r in test_rows]
+    full = [(hard_evidence(r), None) for r in test_rows]
+    evaluation = {
+        "full": score(selector, full, test_y),
+        "track_missing": score(selector, [(without_track(h), None) for h, _ in full], test_y),
+        "soft": score(selector, [soft_evidence(r) for r in test_rows], test_y),
+        "train_full": score(selector, [(h, None) for h in train_ev], train_y),
+    }
+    no_track = [i for i, r in enumerate(test_rows) if r["S"] != fuzzy.YES]
+    evaluation["test_rows_without_track"] = len(no_track)
+    selector.metadata.update({
+        "accuracy": {k: round(evaluation[k]["accuracy"], 4)
+                     for k in ("full", "track_missing", "soft")},
+        "target_accuracy": TARGET_ACCURACY,
+        "evaluation": evaluation,
+        "train_rows": len(train_rows), "test_rows": len(test_rows),
+        "train_engagements": len({r["engagement"] for r in train_rows}),
+        "test_engagements": len({r["engagement"] for r in test_rows}),
+        "fit_time_s": round(fit_s, 2),
+    })
+    paths = selector.save(out)
+    rng = np.random.default_rng(seed)
+    probe = [full[int(i)] for i in rng.permutation(len(full))[:round_trip_rows]]
+    probe += [soft_evidence(test_rows[int(i)]) for i in rng.permutation(len(full))[:200]]
+    selector.metadata["round_trip_max_abs_diff"] = round_trip(selector, paths, probe)
+    paths = selector.save(out)  # again, now with the round-trip figures in the metadata
+    stem = Path(out)
+    (stem.with_name(stem.name + "_dataset.json")).write_text(
+        json.dumps(sidecar, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    return selector.full_metadata()
+
+
+def _table(ev: Mapping[str, Any]) -> str:
+    head = "expert \\ network | " + " | ".join(ev["labels"])
+    lines = [head]
+    for m, row in zip(ev["labels"], ev["confusion"]):
+        lines.append(f"{m} | " + " | ".join(str(x) for x in row))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console script ``bvr-train-tactics``: 0 on success (target met or not), 2 on bad input."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dataset", default="out/tactics_dataset",
+                    help="folder holding dataset.csv and dataset.json (bvr-make-dataset --out)")
+    ap.add_argument("--out", default=DEFAULT_OUT, help="output stem (.bif/.xmlbif/.json)")
+    ap.add_argument("--prior", default="backoff", choices=("backoff", "dirichlet", "BDeu", "K2"),
+                    help="Dirichlet prior of the Bayesian estimation (PriorConfig)")
+    ap.add_argument("--pseudo-count", type=float, default=1.0, help="PriorConfig.pseudo_count")
+    ap.add_argument("--backoff-weight", type=float, default=1.0,
+                    help="PriorConfig.backoff_weight")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the missing-value imputation")
+    args = ap.parse_args(argv)
+    command = " ".join(["bvr-train-tactics", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        prior = PriorConfig.from_dict({"prior_type": args.prior,
+                                       "pseudo_count": args.pseudo_count,
+                                       "backoff_weight": args.backoff_weight})
+        meta = train(args.dataset, args.out, prior, args.seed, command)
+    except ConfigError as exc:
+        print(f"bvr-train-tactics: {exc}", file=sys.stderr)
+        return 2
+    ev = meta["evaluation"]
+    print(f"fitted on {meta['train_rows']} rows ({meta['train_engagements']} engagements), "
+          f"tested on {meta['test_rows']} rows ({meta['test_engagements']} engagements)")
+    for k in ("full", "track_missing", "soft", "train_full"):
+        print(f"accuracy {k}: {ev[k]['accuracy']:.4f}")
+    print("recall (full): " + ", ".join(
+        f"{m} {'-' if r is None else f'{r:.3f}'} (n={ev['full']['support'][m]})"
+        for m, r in ev["full"]["recall"].items()))
+    print(_table(ev["full"]))
+    print(f"round trip max |dP|: {meta['round_trip_max_abs_diff']}")
+    print(f"saved {args.out}.bif / .xmlbif / .json")
+    if ev["full"]["accuracy"] < TARGET_ACCURACY:
+        print(f"warning: held-out accuracy below the {TARGET_ACCURACY:.0%} target",
+              file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

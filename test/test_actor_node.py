@@ -1,5 +1,6 @@
 """actor_node + simulator_node in lockstep over real DDS: commands per state, a held heading change."""
 
+import json
 import math
 import os
 import subprocess
@@ -15,11 +16,12 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 import rclpy
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState, Joy
+from std_msgs.msg import String
 
 from bvr_nodes.core.maneuvers import Setpoint
 from bvr_nodes.models import default_actor_path
 from bvr_nodes.nodes import convert
-from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, STATE_QOS
+from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, EVENTS_QOS, STATE_QOS
 
 BIN = os.path.dirname(sys.executable)
 
@@ -61,8 +63,10 @@ def ros():
 def _fly(ros, tmp_path, model, steps, target_heading_rad):
     """Run sim + actor for ``steps`` steps with one setpoint; return odom stamps, headings, joys."""
     scenario = _scenario(tmp_path, steps * 0.2)
-    odoms, joys = [], []
+    odoms, joys, events = [], [], []
     ros.create_subscription(Odometry, "/red/odom", odoms.append, STATE_QOS)
+    ros.create_subscription(String, "/engagement/events", lambda m: events.append(
+        json.loads(m.data)), EVENTS_QOS)
     ros.create_subscription(Joy, "/red/control", joys.append, CONTROL_QOS)
     sp_pub = ros.create_publisher(JointState, "/red/setpoint", CHAIN_QOS)
     procs = [
@@ -86,17 +90,18 @@ def _fly(ros, tmp_path, model, steps, target_heading_rad):
         assert procs[1].poll() == 0, procs[1].stdout.read()
     finally:
         _stop(procs)
-    return odoms, joys
+    end = [e for e in events if e["kind"] == "end"]
+    assert end, events
+    return odoms, joys, end[0]["stats"]
 
 
 def test_pid_actor_reaches_heading_change(ros, tmp_path):
     target = math.radians(90.0)
-    odoms, joys = _fly(ros, tmp_path, "pid", 250, target)
+    odoms, _, stats = _fly(ros, tmp_path, "pid", 250, target)
     # The test node may join after the first few states; the sim must have run to the end.
     assert convert.time_to_ns(odoms[-1].header.stamp) == 250 * convert.STEP_NS
-    stamps = [convert.time_to_ns(m.header.stamp) for m in odoms]
-    joy_stamps = {convert.time_to_ns(m.header.stamp) for m in joys}
-    assert set(stamps[:-1]) <= joy_stamps  # a command for every state it had to answer
+    # The simulator counts every state the actor failed to answer in time.
+    assert stats["red/timeouts"] == 0, stats
     state = convert.odom_to_state(odoms[-1])
     err = abs(math.remainder(target - state.heading_rad, 2 * math.pi))
     assert err < math.radians(10.0), math.degrees(err)
@@ -104,9 +109,7 @@ def test_pid_actor_reaches_heading_change(ros, tmp_path):
 
 @pytest.mark.skipif(not os.path.isfile(default_actor_path()), reason="no shipped actor")
 def test_shipped_actor_answers_every_state(ros, tmp_path):
-    odoms, joys = _fly(ros, tmp_path, default_actor_path(), 50, math.radians(30.0))
-    stamps = [convert.time_to_ns(m.header.stamp) for m in odoms]
-    joy_stamps = [convert.time_to_ns(m.header.stamp) for m in joys]
-    assert set(stamps[:-1]) <= set(joy_stamps)
+    _, joys, stats = _fly(ros, tmp_path, default_actor_path(), 50, math.radians(30.0))
+    assert stats["red/timeouts"] == 0, stats
     for j in joys:
         assert len(j.axes) == 4 and all(math.isfinite(a) for a in j.axes)

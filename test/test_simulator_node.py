@@ -139,14 +139,18 @@ def test_lockstep_advances_exactly_one_step_per_command(tmp_path, start_node, pi
     expected = [STEP * k for k in range(STEPS + 1)]
     assert pilot.clock == expected  # /clock: +0.2 s exactly per command, nothing skipped
     for n in NAMES:  # every aircraft's odom and state each step, stamped like /clock
-        assert [convert.time_to_ns(o.header.stamp) for o in pilot.odom[n]] == expected
-        assert [convert.time_to_ns(s.header.stamp) for s in pilot.state[n]] == expected
+        # An unanswered state is sent again after RESEND_S (here at the held step): dedupe.
+        odom = [convert.time_to_ns(o.header.stamp) for o in pilot.odom[n]]
+        assert list(dict.fromkeys(odom)) == expected
+        assert len(odom) == len(expected) + pilot.end()["stats"][f"{n}/resent"]
+        state = [convert.time_to_ns(s.header.stamp) for s in pilot.state[n]]
+        assert list(dict.fromkeys(state)) == expected
         assert all(_finite(o) for o in pilot.odom[n])
         assert pilot.odom[n][0].header.frame_id == "map"
         assert pilot.odom[n][0].child_frame_id == f"{n}/base_link"
         first = convert.joint_state_to_state(pilot.state[n][0])
         assert first.altitude_m == pytest.approx(9000.0, abs=1.0)
-        assert len(pilot.sensors[n]) == STEPS + 1
+        assert len({convert.time_to_ns(m.header.stamp) for m in pilot.sensors[n]}) == STEPS + 1
         assert tuple(pilot.sensors[n][0].name) == SensorReport.field_names()
     red, blue = (convert.odom_to_state(pilot.odom[n][0]) for n in NAMES)
     assert blue.east_m - red.east_m == pytest.approx(60_000.0, rel=0.01)

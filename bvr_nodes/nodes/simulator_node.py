@@ -83,7 +83,10 @@ from bvr_nodes.core.world import Event, World
 from bvr_nodes.nodes import convert, qos, share_path
 
 MODES = ("lockstep", "realtime")
-COUNTERS = ("rejected", "clamped", "timeouts", "stale", "watchdog")
+COUNTERS = ("rejected", "clamped", "timeouts", "stale", "watchdog", "resent")
+#: Lockstep: wall seconds without an answer after which the state is sent again. A reader
+#: that matched a moment after the first send (DDS discovery is asymmetric) never got it.
+RESEND_S = 0.5
 #: Wall seconds between servicing the node's parameter services (the step loop bypasses
 #: the executor for speed, see :meth:`SimulatorNode._wait`).
 SERVICE_PERIOD_S = 0.5
@@ -315,20 +318,36 @@ class SimulatorNode(Node):
         """Lockstep: wait for this step's command of every live AI aircraft, or time out."""
         pending = [n for n in self.names if self.ai[n] and self.world.alive[n]]
         deadline = time.monotonic() + self.scenario.lockstep_timeout_s
+        resend_at = time.monotonic() + RESEND_S
         while True:
             pending = [n for n in pending if n not in self.answered]
             if not pending:
                 break
-            remaining = deadline - time.monotonic()
-            if remaining <= 0.0:
+            if time.monotonic() >= resend_at:
+                self._resend_state(pending)
+                resend_at = time.monotonic() + RESEND_S
+            remaining = min(deadline, resend_at) - time.monotonic()
+            if deadline - time.monotonic() <= 0.0:
                 for n in pending:
                     self.counts[f"{n}/timeouts"] += 1
                 self.get_logger().warn(
                     f"t={self.world.time_s:.1f} s: no command from {pending} within "
                     f"{self.scenario.lockstep_timeout_s} s; holding their last command")
                 break
-            self._wait(remaining)
+            self._wait(max(remaining, 0.0))
         self.answered.clear()
+
+    def _resend_state(self, names: list[str]) -> None:
+        """Send step k's state again to the aircraft whose controller has not answered."""
+        world, ns = self.world, self.current_ns
+        for n in names:
+            self.counts[f"{n}/resent"] += 1
+            state = world.states[n]
+            self.odom_pub[n].publish(convert.encode_odom(self._odom_enc[n], state, ns))
+            self.state_pub[n].publish(convert.encode_state(self._state_enc[n], state, ns))
+            if self.has_sensors:
+                self.sensors_pub[n].publish(
+                    convert.encode_sensors(self._sensors_enc, world.sensor_report(n), ns))
 
     def _await_tick(self, tick_wall: float) -> None:
         """Realtime: take commands until ``tick_wall``, then apply the stale-command watchdog."""

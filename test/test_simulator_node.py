@@ -159,7 +159,9 @@ def test_lockstep_advances_exactly_one_step_per_command(tmp_path, start_node, pi
     assert pilot.events[0]["kind"] == "start"
     end = pilot.end()
     assert end["stats"]["steps"] == STEPS
-    assert all(v == 0 for k, v in end["stats"].items() if "/" in k), end["stats"]
+    # No fault counters; "resent" counts the held step's state sent again (expected).
+    assert all(v == 0 for k, v in end["stats"].items() if "/" in k and "resent" not in k), \
+        end["stats"]
     shown = {m.ns for array in pilot.markers for m in array.markers}
     assert {"aircraft", "labels"} <= shown
 

@@ -70,3 +70,30 @@ def executable(name: str) -> Path:
         if c.is_file() and os.access(c, os.X_OK):
             return c
     raise FileNotFoundError(f"executable {name} not found in {', '.join(map(str, candidates))}")
+
+
+def spin_node(factory, name: str, args: list[str] | None = None,
+              startup_errors: tuple[type[BaseException], ...] = (ValueError,)) -> int:
+    """The ``main()`` of a node executable: init, build, spin, clean shutdown.
+
+    A start-up error of a type in ``startup_errors`` (a bad parameter, a corrupt model) prints
+    one line ``<name>: <message>`` to stderr and returns 2; Ctrl-C / SIGTERM return 0.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    try:
+        node = factory()
+    except startup_errors as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -28,7 +28,6 @@ import math
 import sys
 import time
 
-import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
@@ -40,7 +39,7 @@ from bvr_nodes.core.maneuvers import Setpoint
 from bvr_nodes.core.pid import PidAutopilot
 from bvr_nodes.core.policy import ActorController, ModelLoadError
 from bvr_nodes.models import default_actor_path
-from bvr_nodes.nodes import convert
+from bvr_nodes.nodes import convert, spin_node
 from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, STATE_QOS
 
 
@@ -116,21 +115,8 @@ class ActorNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = ActorNode()
-    except (ModelLoadError, ValueError) as exc:
-        print(f"actor_node: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Console script ``actor_node``: 0 on shutdown, 2 on a bad parameter."""
+    return spin_node(ActorNode, "actor_node", args, (ModelLoadError, ValueError))
 
 
 if __name__ == "__main__":

@@ -253,12 +253,7 @@ class SimulatorNode(Node):
         world, ns = self.world, convert.step_to_ns(self.world.step_count)
         self.current_ns = ns
         for n in self.names if world.step_count % self.state_every == 0 else ():
-            state = world.states[n]
-            self.odom_pub[n].publish(convert.encode_odom(self._odom_enc[n], state, ns))
-            self.state_pub[n].publish(convert.encode_state(self._state_enc[n], state, ns))
-            if self.has_sensors:
-                self.sensors_pub[n].publish(
-                    convert.encode_sensors(self._sensors_enc, world.sensor_report(n), ns))
+            self._send_state(n, ns)
         convert.ns_to_time(ns, self._clock.clock)
         self.clock_pub.publish(self._clock)
         if world.step_count % self.marker_every == 0:
@@ -339,15 +334,18 @@ class SimulatorNode(Node):
 
     def _resend_state(self, names: list[str]) -> None:
         """Send step k's state again to the aircraft whose controller has not answered."""
-        world, ns = self.world, self.current_ns
         for n in names:
             self.counts[f"{n}/resent"] += 1
-            state = world.states[n]
-            self.odom_pub[n].publish(convert.encode_odom(self._odom_enc[n], state, ns))
-            self.state_pub[n].publish(convert.encode_state(self._state_enc[n], state, ns))
-            if self.has_sensors:
-                self.sensors_pub[n].publish(
-                    convert.encode_sensors(self._sensors_enc, world.sensor_report(n), ns))
+            self._send_state(n, self.current_ns)
+
+    def _send_state(self, n: str, ns: int) -> None:
+        """Publish aircraft ``n``'s odom, state and sensors stamped ``ns``."""
+        state = self.world.states[n]
+        self.odom_pub[n].publish(convert.encode_odom(self._odom_enc[n], state, ns))
+        self.state_pub[n].publish(convert.encode_state(self._state_enc[n], state, ns))
+        if self.has_sensors:
+            self.sensors_pub[n].publish(
+                convert.encode_sensors(self._sensors_enc, self.world.sensor_report(n), ns))
 
     def _await_tick(self, tick_wall: float) -> None:
         """Realtime: take commands until ``tick_wall``, then apply the stale-command watchdog."""

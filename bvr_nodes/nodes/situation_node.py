@@ -32,11 +32,9 @@ from __future__ import annotations
 import math
 import sys
 
-import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -44,7 +42,7 @@ from bvr_nodes.core import frames
 from bvr_nodes.core.config import ConfigError
 from bvr_nodes.core.sensors import SensorReport
 from bvr_nodes.core.situation import Situation, assess
-from bvr_nodes.nodes import convert
+from bvr_nodes.nodes import convert, spin_node
 from bvr_nodes.nodes.qos import CHAIN_QOS, STATE_QOS
 
 #: Unmatched messages more than this many agent steps older than the newest are dropped.
@@ -130,21 +128,7 @@ class SituationNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Console script ``situation_node``: 0 on shutdown, 2 on a bad parameter."""
-    rclpy.init(args=args)
-    try:
-        node = SituationNode()
-    except ConfigError as exc:
-        print(f"situation_node: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(SituationNode, "situation_node", args, (ConfigError,))
 
 
 if __name__ == "__main__":

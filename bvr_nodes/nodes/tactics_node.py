@@ -38,11 +38,9 @@ import json
 import sys
 from pathlib import Path
 
-import rclpy
 import yaml
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -58,7 +56,7 @@ from bvr_nodes.core.tactics import (
     Tactician,
 )
 from bvr_nodes.models import model_path
-from bvr_nodes.nodes import convert
+from bvr_nodes.nodes import convert, spin_node
 from bvr_nodes.nodes.qos import CHAIN_QOS
 
 __all__ = ["DecisionGate", "TacticsNode", "main"]  # DecisionGate: re-exported from the core
@@ -167,21 +165,7 @@ def _load_maneuver_config(path: str) -> ManeuverConfig:
 
 def main(args: list[str] | None = None) -> int:
     """Console script ``tactics_node``: 0 on shutdown, 2 on a bad parameter."""
-    rclpy.init(args=args)
-    try:
-        node = TacticsNode()
-    except ConfigError as exc:
-        print(f"tactics_node: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(TacticsNode, "tactics_node", args, (ConfigError,))
 
 
 if __name__ == "__main__":

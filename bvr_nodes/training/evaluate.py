@@ -32,7 +32,7 @@ from bvr_nodes.core import frames
 from bvr_nodes.core.aircraft import Aircraft, AircraftState, InitialConditions
 from bvr_nodes.core.observation import heading_error_rad
 from bvr_nodes.core.pid import PidAutopilot
-from bvr_nodes.core.policy import ActorController
+from bvr_nodes.core.policy import ActorController, metadata_path
 from bvr_nodes.core.world import limit_violation
 from bvr_nodes.training.env import EnvConfig
 
@@ -221,6 +221,20 @@ def plot(name: str, exp1: dict, pe: dict, out_dir: str) -> list[str]:
     return paths
 
 
+def _store_evaluation(model: str, figures: dict, args: argparse.Namespace) -> None:
+    meta_path = metadata_path(model)
+    meta = {}
+    if os.path.isfile(meta_path):
+        with open(meta_path, encoding="utf-8") as fh:
+            meta = json.load(fh)
+    meta["evaluation"] = {
+        "command": f"bvr-eval-actor {model} --cases {args.cases} --seed {args.seed} "
+                   f"--row {args.row}",
+        **{k: v for k, v in figures.items() if k != "plots"}}
+    with open(meta_path, "w", encoding="utf-8") as fh:
+        json.dump(meta, fh, indent=2, sort_keys=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bvr-eval-actor", description=__doc__.split("\n")[0])
     parser.add_argument("models", nargs="*", help="actor .pt files (name = file stem); 'pid' for "
@@ -229,6 +243,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=2025)
     parser.add_argument("--out", default="out/eval")
     parser.add_argument("--row", type=float, default=0.5, help="ROW given to ROW-observing actors")
+    parser.add_argument("--write-metadata", action="store_true",
+                        help="store the figures under 'evaluation' in each model's .json")
     args = parser.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     cases = make_cases(args.cases, args.seed)
@@ -244,6 +260,8 @@ def main(argv: list[str] | None = None) -> int:
         r["pursuit_mean_distance_m"] = pe["mean_distance_m"]
         r["plots"] = plot(name, e1, pe, args.out)
         results[name] = r
+        if args.write_metadata and m != "pid":
+            _store_evaluation(m, r, args)
         print(json.dumps({name: {k: v for k, v in r.items() if k != "plots"}}, indent=1))
     with open(os.path.join(args.out, "evaluation.json"), "w", encoding="utf-8") as fh:
         json.dump(results, fh, indent=2)

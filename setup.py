@@ -10,6 +10,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 NODES = ["simulator_node", "situation_node", "tactics_node", "actor_node", "recorder_node",
          "teleop_node"]
+#: Trained artifacts shipped in bvr_nodes/models (actors, tactics network, their metadata).
+MODEL_EXTS = ("pt", "json", "bif", "xmlbif")
+
 TOOLS = {
     "bvr-train-actor": "bvr_nodes.training.train_actor:main",
     "bvr-eval-actor": "bvr_nodes.training.evaluate:main",
@@ -34,13 +37,14 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "bench"]),
-    package_data={PACKAGE: ["models/**/*"]},
+    package_data={PACKAGE: [f"models/*.{ext}" for ext in MODEL_EXTS]},
     include_package_data=True,
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", _existing("config/*.yaml")),
-        (f"share/{PACKAGE}/models", _existing(f"{PACKAGE}/models/*")),
+        (f"share/{PACKAGE}/models",
+         [p for ext in MODEL_EXTS for p in _existing(f"{PACKAGE}/models/*.{ext}")]),
     ],
     install_requires=_requirements(),
     zip_safe=False,

@@ -46,6 +46,9 @@ def test_geometry_is_randomised_within_its_ranges() -> None:
         pos = [plane.geodetic_to_enu(math.radians(a.lat_deg), math.radians(a.lon_deg), 0.0)
                for a in (red, blue)]
         ranges.append(math.dist(pos[0][:2], pos[1][:2]))
+        radius = s.scenario.rules.area_radius_m
+        farthest = max(math.hypot(*p[:2]) for p in pos)
+        assert 2900.0 <= radius - farthest <= 30_100.0
         for a in (red, blue):
             assert 4000.0 <= a.altitude_m <= 10_000.0 and 220.0 <= a.speed_mps <= 320.0
     assert min(ranges) >= 39_900.0 and max(ranges) <= 100_100.0

@@ -4,7 +4,8 @@ The graph test runs simulator_node (lockstep) + situation_node + tactics_node fo
 subprocesses in an isolated graph (own ``ROS_DOMAIN_ID``, ``ROS_AUTOMATIC_DISCOVERY_RANGE=
 LOCALHOST``); the test node flies red with a neutral stick, answering each state only once the
 setpoint stamped like it has arrived (as actor_node does), so every step must flow through the
-whole chain. No network ships yet: the tests fit one on expert-labelled synthetic situations.
+whole chain. The tests fit their own network on expert-labelled synthetic situations
+(independent of the shipped one, which test_tactics_core.py checks).
 """
 
 from __future__ import annotations

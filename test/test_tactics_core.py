@@ -168,3 +168,14 @@ def test_core_tactics_and_runner_never_import_rclpy() -> None:
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_the_shipped_network_loads_scores_and_escapes_a_missile() -> None:
+    from bvr_nodes.models import model_path
+
+    tac = Tactician.from_network(model_path("tactics.bif"))
+    meta = tac.selector.metadata
+    assert meta["accuracy"]["full"] >= 0.90 and meta["data_size"] > 1000
+    warned = Situation(w_missile_warning=True, s_radar_track=True, s_d=0.3, s_h=0.0, s_v=0.0,
+                       s_a=0.0, missile_bearing_rad=1.0, own_heading_rad=1.0)
+    assert tac.decide(warned, 0).maneuver is Maneuver.TAIL_ESCAPE

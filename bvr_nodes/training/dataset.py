@@ -17,12 +17,16 @@ Geometry, drawn per engagement from its own seed (:class:`GeometryConfig`):
 | each nose off its line of sight to the other (aspect) | uniform ±``near_aspect_deg`` with probability ``p_near_aspect``, else uniform ±180° | ±60°, 0.7 |
 | each altitude | uniform | 4000–10 000 m |
 | each true airspeed | uniform | 220–320 m/s |
+| operational-area radius (circle) | farther start point's distance from the origin + a uniform margin | margin 3–30 km |
 
 The base scenario (weapons, sensors, rules, limits) is the package's default one, with
 ``max_time_s`` = ``--max-time-s``, the scenario seed = the engagement seed, and
-``rules.out_of_area_grace_s`` = ``--out-of-area-grace-s``: with the default grace of 0 an
-aircraft leaving the area is out at once, so the expert's "outside the area → directional
-attack" rule would never be seen in the data.
+``rules.out_of_area_grace_s`` = ``--out-of-area-grace-s`` and the drawn area radius: with the
+default grace of 0 an aircraft leaving the area is out at once, and with the default 100 km
+radius nobody leaves it (the expert always steers back towards the opponent or the
+penetration point), so the expert's "outside the area → directional attack" rule would never
+be seen in the data (a first 100-engagement run had no such row). With the area a few km
+beyond the start points, a tail escape can carry an aircraft out and back.
 
 One row per seat every ``--sample-every`` steps (default 5 = 1 s, the decision period):
 
@@ -104,6 +108,7 @@ class GeometryConfig:
     | p_near_aspect | - | 0.7 | ... with this probability, else any heading |
     | altitude_m | m | 4000–10 000 | start altitude (inside the actor's training range) |
     | speed_mps | m/s | 220–320 | start true airspeed |
+    | area_margin_m | m | 3000–30 000 | circular area radius = farther start point's distance + this |
     """
 
     range_m: tuple[float, float] = (40_000.0, 100_000.0)
@@ -112,6 +117,7 @@ class GeometryConfig:
     p_near_aspect: float = 0.7
     altitude_m: tuple[float, float] = (4000.0, 10_000.0)
     speed_mps: tuple[float, float] = (220.0, 320.0)
+    area_margin_m: tuple[float, float] = (3000.0, 30_000.0)
 
 
 @dataclass(frozen=True)
@@ -157,6 +163,9 @@ def random_aircraft(base: Scenario, rng: np.random.Generator,
             heading_deg=heading, speed_mps=speed, ai=True))
         drawn.update({f"{name}_heading_deg": heading, f"{name}_aspect_off_deg": off,
                       f"{name}_altitude_m": alt, f"{name}_speed_mps": speed})
+    farthest = max(math.hypot(mid_e + s * 0.5 * range_m * ue, mid_n + s * 0.5 * range_m * un)
+                   for s in (-1.0, 1.0))
+    drawn["area_radius_m"] = farthest + float(rng.uniform(*g.area_margin_m))
     return tuple(aircraft), drawn
 
 
@@ -165,12 +174,14 @@ def engagement_specs(base: Scenario, n: int, seed: int, max_time_s: float,
                      geometry: GeometryConfig | None = None) -> list[EngagementSpec]:
     """``n`` seeded engagements: engagement i draws from ``SeedSequence([seed, i])``."""
     geometry = geometry or GeometryConfig()
-    rules = dataclasses.replace(base.rules, out_of_area_grace_s=out_of_area_grace_s)
     specs = []
     for i in range(n):
         ss = np.random.SeedSequence([seed, i])
         eng_seed = int(ss.generate_state(1)[0] & 0x7FFFFFFF)
         aircraft, drawn = random_aircraft(base, np.random.default_rng(ss), geometry)
+        rules = dataclasses.replace(base.rules, out_of_area_grace_s=out_of_area_grace_s)
+        if rules.area_shape == "circle":
+            rules = dataclasses.replace(rules, area_radius_m=drawn["area_radius_m"])
         scenario = dataclasses.replace(base, aircraft=aircraft, seed=eng_seed,
                                        max_time_s=max_time_s, rules=rules)
         specs.append(EngagementSpec(i, eng_seed, scenario, drawn))
@@ -341,8 +352,10 @@ def make_dataset(out_dir: str | Path, engagements: int, seed: int = 0, controlle
     if scenario is None:
         from bvr_nodes.nodes import share_path  # the share-folder lookup; imports no rclpy
 
-        scenario = str(share_path("config", "scenario_default.yaml"))
-    base = load_scenario(scenario)
+        base = load_scenario(share_path("config", "scenario_default.yaml"))
+        scenario = "config/scenario_default.yaml (package default)"
+    else:
+        base = load_scenario(scenario)
     geometry = geometry or GeometryConfig()
     specs = engagement_specs(base, engagements, seed, max_time_s, out_of_area_grace_s, geometry)
     split = split_by_engagement([s.engagement for s in specs], test_fraction, seed)

@@ -59,6 +59,9 @@ class ActorNode(Node):
             description="wait for the setpoint stamped like the state")).value
         self.timeout_s = self.declare_parameter("setpoint_timeout_s", 0.5, ParameterDescriptor(
             description="wall seconds to wait for a matching setpoint")).value
+        # One thread: a 128x128 MLP gains nothing from more, and extra threads fight the other
+        # nodes for the cores (measured 10x slower with torch's default on 2 cores).
+        torch.set_num_threads(1)
         self.controller = PidAutopilot() if p == "pid" else ActorController.from_file(p)
         self.plane = frames.LocalTangentPlane(math.radians(lat0), math.radians(lon0))
         self.setpoints: dict[int, Setpoint] = {}

@@ -27,6 +27,7 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 
 from bvr_nodes.core import frames
 from bvr_nodes.core.aircraft import Aircraft, AircraftState, InitialConditions
@@ -246,6 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--write-metadata", action="store_true",
                         help="store the figures under 'evaluation' in each model's .json")
     args = parser.parse_args(argv)
+    torch.set_num_threads(1)  # a small MLP per step: more threads only add contention
     os.makedirs(args.out, exist_ok=True)
     cases = make_cases(args.cases, args.seed)
     results = {}

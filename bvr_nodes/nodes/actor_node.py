@@ -28,6 +28,7 @@ import math
 import sys
 import time
 
+import torch
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType

@@ -70,9 +70,9 @@ class EnvConfig:
     | heading_tolerance_rad | rad | "desired heading reached" at a poll |
     | init_altitude_m, init_speed_mps | m, m/s | start ranges (uniform) |
     | target_altitude_m | m | absolute range of altitude targets |
-    | target_altitude_step_m | m | max change of the altitude target per draw |
-    | target_speed_mps | m/s | range of speed targets |
-    | max_heading_change_rad | rad | targets are drawn at ±U(0, this) from the current heading; the trainer's curriculum raises it to π |
+    | target_speed_mps | m/s | absolute range of speed targets |
+    | easy_change, hard_change | rad, m, m/s | (heading, altitude, speed) change of a target draw from the current state, at difficulty 0 and 1: a draw is current ± U(0, easy + d (hard − easy)) |
+    | difficulty | - | d ∈ [0, 1]; the trainer's curriculum raises it (``set_difficulty``) |
     | min_airspeed_mps | m/s | below this the aircraft has departed controlled flight |
     """
 
@@ -85,9 +85,10 @@ class EnvConfig:
     init_altitude_m: tuple[float, float] = (3000.0, 10000.0)
     init_speed_mps: tuple[float, float] = (200.0, 340.0)
     target_altitude_m: tuple[float, float] = (2000.0, 11000.0)
-    target_altitude_step_m: float = 2000.0
     target_speed_mps: tuple[float, float] = (180.0, 400.0)
-    max_heading_change_rad: float = math.pi
+    easy_change: tuple[float, float, float] = (math.radians(30.0), 100.0, 10.0)
+    hard_change: tuple[float, float, float] = (math.pi, 2000.0, 120.0)
+    difficulty: float = 1.0
     min_airspeed_mps: float = 60.0
     model: str = "f16"
     limits: LimitsConfig = field(default_factory=lambda: LimitsConfig(
@@ -134,21 +135,25 @@ class HeadingEnv(gym.Env):
         self.target = (0.0, 0.0, 0.0)
         self.row = 0.0
         self.steps = 0
-        self.max_heading_change_rad = self.config.max_heading_change_rad
+        self.difficulty = self.config.difficulty
 
-    def set_max_heading_change(self, value_rad: float) -> None:
-        """Curriculum hook (called through the vector env): widen the heading-change range."""
-        self.max_heading_change_rad = float(min(max(value_rad, 0.0), math.pi))
+    def set_difficulty(self, difficulty: float) -> None:
+        """Curriculum hook (called through the vector env): 0 = small target changes, 1 = full."""
+        self.difficulty = float(min(max(difficulty, 0.0), 1.0))
+
+    def change_range(self) -> tuple[float, float, float]:
+        """Current (heading rad, altitude m, speed m/s) half-ranges of a target draw."""
+        d = self.difficulty
+        return tuple(e + d * (h - e) for e, h in zip(self.config.easy_change, self.config.hard_change))
 
     # -- task -------------------------------------------------------------------------------
     def _draw_target(self, altitude_m: float) -> tuple[float, float, float]:
         c, rng = self.config, self.np_random
-        lo, hi = c.target_altitude_m
-        step = c.target_altitude_step_m
-        alt = float(np.clip(altitude_m + rng.uniform(-step, step), lo, hi))
-        dpsi = rng.uniform(-self.max_heading_change_rad, self.max_heading_change_rad)
-        heading = float((self.state.heading_rad + dpsi) % (2.0 * math.pi))
-        return (heading, alt, float(rng.uniform(*c.target_speed_mps)))
+        dpsi, dh, dv = self.change_range()
+        heading = float((self.state.heading_rad + rng.uniform(-dpsi, dpsi)) % (2.0 * math.pi))
+        alt = float(np.clip(altitude_m + rng.uniform(-dh, dh), *c.target_altitude_m))
+        speed = float(np.clip(self.state.airspeed_mps + rng.uniform(-dv, dv), *c.target_speed_mps))
+        return (heading, alt, speed)
 
     def set_target(self, heading_rad: float, altitude_m: float, speed_mps: float) -> None:
         """Override the current target (evaluation and experiments)."""

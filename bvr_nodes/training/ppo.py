@@ -63,10 +63,9 @@ class Args:
     out_dir: str = "runs"
     run_name: str = ""
     """default: <variant>__seed<seed>"""
-    curriculum_start_deg: float = 30.0
-    """heading-change range at the start; widened linearly to 180 deg (see curriculum_frac)"""
     curriculum_frac: float = 0.4
-    """fraction of total_timesteps over which the heading-change range reaches 180 deg"""
+    """fraction of total_timesteps over which the target-change difficulty rises from 0 to 1
+    (heading ±30° → ±180°, altitude ±100 → ±2000 m, speed ±10 → ±120 m/s; 0 disables)"""
     checkpoint_every: int = 10
     """updates between checkpoints"""
     torch_threads: int = 1
@@ -160,7 +159,7 @@ def train(args: Args) -> str:
     csv_path = os.path.join(run_dir, "progress.csv")
     new_csv = not os.path.isfile(csv_path)
     csv_fh = open(csv_path, "a", newline="", encoding="utf-8")  # noqa: SIM115 (closed at the end)
-    fields = ["update", "global_step", "wall_s", "heading_range_deg", "sps", "lr", "episodes", "ep_return",
+    fields = ["update", "global_step", "wall_s", "difficulty", "sps", "lr", "episodes", "ep_return",
               "ep_length", "php_hits_per_episode", "crash_rate", "php_miss_rate", "pg_loss",
               "v_loss", "entropy", "approx_kl", "clipfrac"]
     csv_w = csv.DictWriter(csv_fh, fieldnames=fields)
@@ -178,8 +177,8 @@ def train(args: Args) -> str:
         frac = 1.0 - (update - 1.0) / args.num_updates
         lr = frac * args.learning_rate if args.anneal_lr else args.learning_rate
         optimizer.param_groups[0]["lr"] = lr
-        heading_range_deg = curriculum_deg(args, global_step)
-        envs.unwrapped.call("set_max_heading_change", np.radians(heading_range_deg))
+        difficulty = curriculum(args, global_step)
+        envs.unwrapped.call("set_difficulty", difficulty)
         ep_returns, ep_lengths = [], []
         counts = {"php_hit": 0, "php_miss": 0, "crash": 0}
 
@@ -254,7 +253,7 @@ def train(args: Args) -> str:
         n_eps = len(ep_returns)
         row = {
             "update": update, "global_step": global_step, "wall_s": round(wall, 1),
-            "heading_range_deg": round(heading_range_deg, 1),
+            "difficulty": round(difficulty, 3),
             "sps": round(bar.format_dict["rate"] or 0.0, 1), "lr": lr, "episodes": n_eps,
             "ep_return": float(np.mean(ep_returns)) if n_eps else float("nan"),
             "ep_length": float(np.mean(ep_lengths)) if n_eps else float("nan"),
@@ -267,7 +266,7 @@ def train(args: Args) -> str:
         csv_w.writerow(row)
         csv_fh.flush()
         for k in ("ep_return", "ep_length", "php_hits_per_episode", "crash_rate", "php_miss_rate",
-                  "sps", "lr", "heading_range_deg"):
+                  "sps", "lr", "difficulty"):
             writer.add_scalar(f"charts/{k}", row[k], global_step)
         for k in ("pg_loss", "v_loss", "entropy", "approx_kl", "clipfrac"):
             writer.add_scalar(f"losses/{k}", row[k], global_step)
@@ -287,11 +286,11 @@ def train(args: Args) -> str:
     return run_dir
 
 
-def curriculum_deg(args: Args, global_step: int) -> float:
-    """Heading-change range of the target draws at ``global_step`` (linear, then 180 deg)."""
-    span = max(args.curriculum_frac * args.total_timesteps, 1.0)
-    frac = min(global_step / span, 1.0)
-    return args.curriculum_start_deg + frac * (180.0 - args.curriculum_start_deg)
+def curriculum(args: Args, global_step: int) -> float:
+    """Target-change difficulty at ``global_step``: linear from 0 to 1, then 1."""
+    if args.curriculum_frac <= 0.0:
+        return 1.0
+    return min(global_step / (args.curriculum_frac * args.total_timesteps), 1.0)
 
 
 def _checkpoint(path, agent, optimizer, update, global_step, wall, envs, args) -> None:

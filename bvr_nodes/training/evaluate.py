@@ -117,6 +117,10 @@ def run_case(controller, aircraft: Aircraft, case: Case) -> dict:
     return out
 
 
+def _mean_or_none(values: list) -> float | None:
+    return float(np.mean(values)) if values else None
+
+
 def evaluate(controller, cases: list[Case]) -> dict:
     aircraft = Aircraft()
     res = [run_case(controller, aircraft, c) for c in cases]
@@ -128,8 +132,7 @@ def evaluate(controller, cases: list[Case]) -> dict:
         "cases": len(res),
         "success_rate": float(np.mean([r["success"] for r in res])),
         "crash_rate": float(np.mean([r["crash"] for r in res])),
-        "settle_steps_mean": float(np.mean([r["settle"] for r in ok if r["settle"] is not None]))
-        if ok else None,
+        "settle_steps_mean": _mean_or_none([r["settle"] for r in ok if r["settle"] is not None]),
         "settle_90deg_steps": float(np.mean(settle90)) if settle90 else None,
         "altitude_error_m": float(np.mean([r["altitude_error_m"] for r in ok])) if ok else None,
         "speed_error_mps": float(np.mean([r["speed_error_mps"] for r in ok])) if ok else None,

@@ -20,6 +20,8 @@ TOOLS = {
     "bvr-make-dataset": "bvr_nodes.training.dataset:main",
     "bvr-train-tactics": "bvr_nodes.training.train_tactics:main",
     "bvr-acmi": "bvr_nodes.analysis.acmi:main",
+    "bvr-engage": "bvr_nodes.orchestrator:main",
+    "bvr-report": "bvr_nodes.analysis.report:main",
 }
 
 

@@ -48,11 +48,12 @@ from __future__ import annotations
 import enum
 import math
 import typing
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 from bvr_nodes.core.config import from_dict
 from bvr_nodes.core.frames import bearing_of_enu_vector, wrap_2pi
 from bvr_nodes.core.situation import Situation
+from bvr_nodes.core.vector import NamedVector
 
 
 class Maneuver(enum.StrEnum):
@@ -145,7 +146,7 @@ class ManeuverConfig:
 
 
 @dataclass(frozen=True, slots=True)
-class Setpoint:
+class Setpoint(NamedVector):
     """What the actor flies.
 
     | field | unit | meaning |
@@ -163,29 +164,11 @@ class Setpoint:
     row: float
     fire: bool = False
 
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        return SETPOINT_FIELDS
-
-    def as_floats(self) -> list[float]:
-        """Values in :meth:`field_names` order as floats (fire → 0/1), for a JointState."""
-        return [float(getattr(self, n)) for n in SETPOINT_FIELDS]
-
-    @classmethod
-    def from_floats(cls, names: typing.Iterable[str], values: typing.Iterable[float]) -> Setpoint:
-        """Inverse of :meth:`as_floats`, by name; unknown or missing names raise ``ValueError``."""
-        kwargs: dict[str, typing.Any] = {}
-        for n, v in zip(names, values):
-            if n not in SETPOINT_FIELDS:
-                raise ValueError(f"unknown setpoint field {n!r}")
-            kwargs[n] = bool(float(v) >= 0.5) if n == "fire" else float(v)
-        missing = [n for n in SETPOINT_FIELDS[:4] if n not in kwargs]
-        if missing:
-            raise ValueError(f"setpoint fields missing: {missing}")
-        return cls(**kwargs)
+    LABEL: typing.ClassVar[str] = "setpoint"
+    REQUIRED: typing.ClassVar[tuple[str, ...]] = ("heading_rad", "altitude_m", "speed_mps", "row")
 
 
-SETPOINT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(Setpoint))
+SETPOINT_FIELDS: tuple[str, ...] = Setpoint.field_names()
 
 
 def _finite(*values: float) -> bool:

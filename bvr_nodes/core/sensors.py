@@ -37,20 +37,24 @@ seed) and serves it from :meth:`~bvr_nodes.core.world.World.sensor_report`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+import typing
+from dataclasses import dataclass
 
 import numpy as np
 
 from bvr_nodes.core.aircraft import AircraftState
 from bvr_nodes.core.config import SensorsConfig
 from bvr_nodes.core.frames import bearing_of_enu_vector
+from bvr_nodes.core.vector import NamedVector
 
 NAN = math.nan
 
 
 @dataclass(frozen=True, slots=True)
-class SensorReport:
+class SensorReport(NamedVector):
     """See module docstring for the table of fields."""
+
+    LABEL: typing.ClassVar[str] = "sensor"
 
     time_s: float = 0.0
     radar_track: bool = False
@@ -70,29 +74,6 @@ class SensorReport:
     inside_area: bool = True
     launch_cue: bool = False
     missiles_left: int = 0
-
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in fields(cls))
-
-    def as_floats(self) -> list[float]:
-        """Values in :meth:`field_names` order as floats (bools → 0/1), for a JointState."""
-        return [float(getattr(self, n)) for n in self.field_names()]
-
-    @classmethod
-    def from_floats(cls, names, values) -> SensorReport:
-        """Inverse of :meth:`as_floats`, by name; unknown names raise ``ValueError``."""
-        kinds = {f.name: f.type for f in fields(cls)}
-        kwargs = {}
-        for n, v in zip(names, values):
-            if n not in kinds:
-                raise ValueError(f"unknown sensor field {n!r}")
-            t = kinds[n]
-            if t in ("bool", bool):
-                kwargs[n] = bool(v >= 0.5)
-            else:
-                kwargs[n] = int(v) if t in ("int", int) else float(v)
-        return cls(**kwargs)
 
 
 @dataclass(frozen=True, slots=True)

@@ -61,11 +61,12 @@ from __future__ import annotations
 
 import math
 import typing
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from bvr_nodes.core.aircraft import AircraftState
 from bvr_nodes.core.frames import bearing_of_enu_vector, wrap_pi
 from bvr_nodes.core.sensors import SensorReport
+from bvr_nodes.core.vector import NamedVector
 
 NAN = math.nan
 
@@ -82,8 +83,10 @@ _MIN_TRACK_SPEED_MPS = 1.0
 
 
 @dataclass(frozen=True, slots=True)
-class Situation:
+class Situation(NamedVector):
     """The situational vector, the four scores and the binary signals (see module tables)."""
+
+    LABEL: typing.ClassVar[str] = "situation"
 
     delta_d_m: float = NAN
     delta_h_m: float = NAN
@@ -111,38 +114,8 @@ class Situation:
     guided_missile_bearing_rad: float = NAN
     missiles_left: int = 0
 
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """Field names in :meth:`as_floats` order (the ``name[]`` of the JointState)."""
-        return SITUATION_FIELDS
 
-    def as_floats(self) -> list[float]:
-        """Values in :meth:`field_names` order as floats (bools → 0/1, unknown → NaN)."""
-        return [float(getattr(self, n)) for n in SITUATION_FIELDS]
-
-    @classmethod
-    def from_floats(cls, names: typing.Iterable[str], values: typing.Iterable[float]) -> Situation:
-        """Inverse of :meth:`as_floats`, by name; unknown names raise ``ValueError``.
-
-        A bool is true for a value ≥ 0.5 (NaN → false); a count rounds (NaN → 0).
-        """
-        kwargs: dict[str, typing.Any] = {}
-        for n, v in zip(names, values):
-            kind = _KINDS.get(n)
-            if kind is None:
-                raise ValueError(f"unknown situation field {n!r}")
-            v = float(v)
-            if kind is bool:
-                kwargs[n] = bool(v >= 0.5)
-            elif kind is int:
-                kwargs[n] = round(v) if math.isfinite(v) else 0
-            else:
-                kwargs[n] = v
-        return cls(**kwargs)
-
-
-SITUATION_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(Situation))
-_KINDS: dict[str, type] = typing.get_type_hints(Situation)
+SITUATION_FIELDS: tuple[str, ...] = Situation.field_names()
 
 
 def paper_wrap_deg(delta_deg: float) -> float:

@@ -69,22 +69,29 @@ def _fly(ros, tmp_path, model, steps, target_heading_rad):
         json.loads(m.data)), EVENTS_QOS)
     ros.create_subscription(Joy, "/red/control", joys.append, CONTROL_QOS)
     sp_pub = ros.create_publisher(JointState, "/red/setpoint", CHAIN_QOS)
-    procs = [
-        _start([f"{BIN}/actor_node", "--ros-args", "-r", "__ns:=/red", "-p",
-                f"model_path:={model}", "-p", "sync_setpoint:=false"]),
-        _start([f"{BIN}/simulator_node", "--ros-args", "-p", f"scenario:={scenario}"]),
-    ]
     sp = Setpoint(target_heading_rad, 6000.0, 280.0, 0.5)
+    msg = convert.named_vector_to_joint_state(Setpoint.field_names(), sp.as_floats(), 0)
+    procs = [_start([f"{BIN}/actor_node", "--ros-args", "-r", "__ns:=/red", "-p",
+                     f"model_path:={model}", "-p", "sync_setpoint:=false"])]
     try:
+        # The simulator starts as soon as the actor connects and runs 250 steps in well under
+        # a second, so the setpoint must reach the actor first. Discovery is asymmetric (our
+        # side may match before the actor's does), hence repeated sends for a while.
+        deadline = time.monotonic() + 60
+        matched_at = None
+        while time.monotonic() < deadline:
+            rclpy.spin_once(ros, timeout_sec=0.05)
+            if ros.count_subscribers("/red/setpoint") > 0:
+                sp_pub.publish(msg)
+                matched_at = matched_at or time.monotonic()
+                if time.monotonic() - matched_at > 1.5:
+                    break
+        assert matched_at is not None, "actor_node never subscribed to /red/setpoint"
+        procs.append(_start([f"{BIN}/simulator_node", "--ros-args", "-p",
+                             f"scenario:={scenario}"]))
         deadline = time.monotonic() + 120
-        published = False
         while time.monotonic() < deadline and procs[1].poll() is None:
             rclpy.spin_once(ros, timeout_sec=0.05)
-            if not published and ros.count_subscribers("/red/setpoint") > 0:
-                time.sleep(0.5)
-                sp_pub.publish(convert.named_vector_to_joint_state(
-                    Setpoint.field_names(), sp.as_floats(), 0))
-                published = True
         for _ in range(20):
             rclpy.spin_once(ros, timeout_sec=0.05)
         assert procs[1].poll() == 0, procs[1].stdout.read()

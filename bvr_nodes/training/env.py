@@ -25,6 +25,13 @@ The 13 variables of :mod:`bvr_nodes.core.observation` (its docstring has the tab
 ``R = R_ψ + R_H + R_V + R_φ`` with ``R_ψ = exp(-(Δψ/(π/36))²)``, ``R_H = exp(-(ΔH/15.24 m)²)``,
 ``R_V = exp(-(ΔV/20 m/s)²)``, ``R_φ = ROW · exp(-(φ/0.3 rad)²)``; a crash adds ``-1``.
 
+With ``heading_shaping`` w > 0 (a deviation, see README) each step also earns the
+potential-based term ``F = γ Φ(s') − Φ(s)``, ``Φ = −w |Δψ| / π``, with the target in force
+during the step. The paper's R_ψ is flat beyond ~15° of error, so without F a policy that has
+never turned far sees no gradient towards turning; potential-based shaping leaves the optimal
+policy unchanged (Ng, Harada & Russell 1999). Φ is evaluated at the terminal state too, never
+set to 0, so ending an episode far off heading earns no bonus.
+
 ## Termination (``terminated``) and truncation (``truncated``)
 | condition | kind |
 | --- | --- |
@@ -74,6 +81,8 @@ class EnvConfig:
     | easy_change, hard_change | rad, m, m/s | (heading, altitude, speed) change of a target draw from the current state, at difficulty 0 and 1: a draw is current ± U(0, easy + d (hard − easy)) |
     | difficulty | - | d ∈ [0, 1]; the trainer's curriculum raises it (``set_difficulty``) |
     | min_airspeed_mps | m/s | below this the aircraft has departed controlled flight |
+    | heading_shaping | - | w of the potential-based heading term (0: the paper's reward only) |
+    | shaping_gamma | - | γ of that term; the trainer sets it to its own discount |
     """
 
     php: bool = True
@@ -90,6 +99,8 @@ class EnvConfig:
     hard_change: tuple[float, float, float] = (math.pi, 2000.0, 120.0)
     difficulty: float = 1.0
     min_airspeed_mps: float = 60.0
+    heading_shaping: float = 0.0
+    shaping_gamma: float = 0.99
     model: str = "f16"
     limits: LimitsConfig = field(default_factory=lambda: LimitsConfig(
         altitude_floor_m=1000.0, altitude_ceiling_m=20000.0, max_load_factor_g=10.0,
@@ -100,6 +111,10 @@ class EnvConfig:
             raise ValueError(f"row_mode must be 'random' or 'fixed', got {self.row_mode!r}")
         if not 0.0 <= self.row_value <= 1.0:
             raise ValueError(f"row_value must lie in [0, 1], got {self.row_value}")
+        if not (math.isfinite(self.heading_shaping) and self.heading_shaping >= 0.0):
+            raise ValueError(f"heading_shaping must be finite and >= 0, got {self.heading_shaping}")
+        if not 0.0 < self.shaping_gamma <= 1.0:
+            raise ValueError(f"shaping_gamma must lie in (0, 1], got {self.shaping_gamma}")
 
 
 #: The four models of the paper's comparison.
@@ -109,6 +124,11 @@ VARIANTS: dict[str, EnvConfig] = {
     "full_roll": EnvConfig(row_mode="fixed", row_value=1.0),
     "no_roll": EnvConfig(row_mode="fixed", row_value=0.0),
 }
+
+
+def heading_potential(state: AircraftState, heading_rad: float, weight: float) -> float:
+    """Φ = −w |Δψ| / π of the shaping term (module docstring)."""
+    return -weight * abs(heading_error_rad(heading_rad, state.heading_rad)) / math.pi
 
 
 def step_reward(state: AircraftState, heading_rad: float, altitude_m: float, speed_mps: float,
@@ -181,9 +201,13 @@ class HeadingEnv(gym.Env):
 
     def step(self, action):
         c = self.config
+        phi = heading_potential(self.state, self.target[0], c.heading_shaping)
         self.state = self.aircraft.step(to_command(action))
         self.steps += 1
         reward = step_reward(self.state, *self.target, self.row)
+        if c.heading_shaping > 0.0:
+            reward += c.shaping_gamma * heading_potential(
+                self.state, self.target[0], c.heading_shaping) - phi
         info: dict = {}
         terminated = False
         reason = limit_violation(self.state, c.limits)

@@ -28,7 +28,7 @@ from torch.utils.tensorboard import SummaryWriter
 from tqdm import tqdm
 
 from bvr_nodes.core.policy import ActorCritic, save_actor
-from bvr_nodes.training.env import VARIANTS, HeadingEnv
+from bvr_nodes.training.env import VARIANTS, EnvConfig, HeadingEnv
 
 
 @dataclass
@@ -69,6 +69,9 @@ class Args:
     checkpoint_every: int = 10
     """updates between checkpoints"""
     torch_threads: int = 1
+    heading_shaping: float = 0.0
+    """weight w of the potential-based heading shaping term (0: the paper's reward only;
+    see training.env and the README's deviations)"""
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -89,14 +92,20 @@ class Args:
         return max(1, self.total_timesteps // self.buffer_size)
 
 
-def _make_env(variant: str):
+def env_config(args: Args) -> EnvConfig:
+    """The variant's task with the trainer's shaping weight and discount."""
+    return dataclasses.replace(VARIANTS[args.variant], heading_shaping=args.heading_shaping,
+                               shaping_gamma=args.gamma)
+
+
+def _make_env(config: EnvConfig):
     def thunk() -> gym.Env:
-        return HeadingEnv(VARIANTS[variant])
+        return HeadingEnv(config)
     return thunk
 
 
 def make_envs(args: Args) -> gym.vector.VectorEnv:
-    fns = [_make_env(args.variant) for _ in range(args.num_envs)]
+    fns = [_make_env(env_config(args)) for _ in range(args.num_envs)]
     mode = gym.vector.AutoresetMode.SAME_STEP
     if args.vector == "async":
         envs = gym.vector.AsyncVectorEnv(fns, autoreset_mode=mode, context="forkserver")
@@ -124,7 +133,7 @@ def train(args: Args) -> str:
     ckpt_path = os.path.join(run_dir, "checkpoint.pt")
     with open(os.path.join(run_dir, "config.json"), "w", encoding="utf-8") as fh:
         json.dump({"args": dataclasses.asdict(args),
-                   "env": dataclasses.asdict(VARIANTS[args.variant])}, fh, indent=2, default=str)
+                   "env": dataclasses.asdict(env_config(args))}, fh, indent=2, default=str)
 
     torch.set_num_threads(args.torch_threads)
     random.seed(args.seed)
@@ -276,7 +285,7 @@ def train(args: Args) -> str:
         if update % args.checkpoint_every == 0 or update == args.num_updates:
             _checkpoint(ckpt_path, agent, optimizer, update, global_step, wall, envs, args)
             save_actor(agent, os.path.join(run_dir, "actor.pt"), {
-                "variant": args.variant, "env": dataclasses.asdict(VARIANTS[args.variant]),
+                "variant": args.variant, "env": dataclasses.asdict(env_config(args)),
                 "global_step": global_step, "wall_s": round(wall, 1), "seed": args.seed,
                 "args": dataclasses.asdict(args)})
     bar.close()

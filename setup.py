@@ -10,11 +10,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 NODES = ["simulator_node", "situation_node", "tactics_node", "actor_node", "recorder_node",
          "teleop_node"]
-#: Trained artifacts shipped in bvr_nodes/models (actors, tactics network, their metadata).
-MODEL_EXTS = ("pt", "json", "bif", "xmlbif")
+#: Trained artifacts shipped in bvr_nodes/models (actors, tactics network and its runtime
+#: tables, their metadata).
+MODEL_EXTS = ("pt", "json", "bif", "xmlbif", "npz")
 
 TOOLS = {
     "bvr-train-actor": "bvr_nodes.training.train_actor:main",
+    "bvr-pretrain-actor": "bvr_nodes.training.imitation:main",
     "bvr-eval-actor": "bvr_nodes.training.evaluate:main",
     "bvr-fly": "bvr_nodes.fly:main",
     "bvr-make-dataset": "bvr_nodes.training.dataset:main",

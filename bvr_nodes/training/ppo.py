@@ -27,7 +27,7 @@ from torch import nn
 from torch.utils.tensorboard import SummaryWriter
 from tqdm import tqdm
 
-from bvr_nodes.core.policy import ActorCritic, save_actor
+from bvr_nodes.core.policy import ActorCritic, load_actor, save_actor
 from bvr_nodes.training.env import VARIANTS, EnvConfig, HeadingEnv
 
 
@@ -69,6 +69,11 @@ class Args:
     checkpoint_every: int = 10
     """updates between checkpoints"""
     torch_threads: int = 1
+    init_actor: str = ""
+    """actor file to start the policy mean from (e.g. the PID clone of training.imitation);
+    its log-std is reset to --init-logstd, its critic is not used"""
+    critic_warmup_updates: int = 0
+    """first updates that train the critic only (the policy stays as initialised)"""
     heading_shaping: float = 0.0
     """weight w of the potential-based heading shaping term (0: the paper's reward only;
     see training.env and the README's deviations)"""
@@ -145,6 +150,10 @@ def train(args: Args) -> str:
     optimizer = torch.optim.Adam(agent.parameters(), lr=args.learning_rate, eps=1e-5)
 
     start_update, global_step, wall_before = 1, 0, 0.0
+    if args.init_actor and not os.path.isfile(ckpt_path):
+        init = load_actor(args.init_actor)
+        agent.actor_mean.load_state_dict(init.actor_mean.state_dict())
+        print(f"policy mean initialised from {args.init_actor}")
     if os.path.isfile(ckpt_path):
         ckpt = torch.load(ckpt_path, map_location="cpu", weights_only=False)
         agent.load_state_dict(ckpt["model"])
@@ -251,7 +260,10 @@ def train(args: Args) -> str:
                                     -mb_adv * ratio.clamp(1 - args.clip_coef, 1 + args.clip_coef)).mean()
                 v_loss = 0.5 * ((new_v - b_ret[mb]) ** 2).mean()
                 ent = entropy.mean()
-                loss = pg_loss - args.ent_coef * ent + args.vf_coef * v_loss
+                if update <= args.critic_warmup_updates:
+                    loss = args.vf_coef * v_loss  # A fresh critic's advantages are noise.
+                else:
+                    loss = pg_loss - args.ent_coef * ent + args.vf_coef * v_loss
                 optimizer.zero_grad()
                 loss.backward()
                 nn.utils.clip_grad_norm_(agent.parameters(), args.max_grad_norm)

@@ -34,9 +34,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from bvr_nodes.core.bayes import TacticSelector
 from bvr_nodes.core.config import load_scenario
 from bvr_nodes.core.runner import TacticalPilot, make_controller, run_engagement
+from bvr_nodes.core.tactic_tables import TacticTables
 from bvr_nodes.core.tactics import Tactician
 from bvr_nodes.core.world import World
 from bvr_nodes.models import default_actor_path, model_path
@@ -56,7 +56,7 @@ def runner(scenario_path: Path, seed: int, max_time_s: float | None, actor: str,
         import torch
 
         torch.set_num_threads(1)
-    selector = TacticSelector.load(network)
+    selector = TacticTables.load(network)  # what tactics_node decides with (no pgmpy)
     policy = {"red": "bayes", "blue": blue}
     pilots = {a.name: TacticalPilot(
         Tactician(policy[a.coalition], selector if policy[a.coalition] == "bayes" else None),

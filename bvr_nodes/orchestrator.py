@@ -101,6 +101,7 @@ import yaml
 
 from bvr_nodes.core.config import ConfigError, from_dict, load_scenario
 from bvr_nodes.core.engagement import DESTROYED, OPERATOR_ERROR, OUT_OF_AREA
+from bvr_nodes.core.tactic_tables import runtime_path
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.nodes import executable, share_path
 
@@ -339,9 +340,18 @@ def check_artifacts(seats: dict[str, str], opts: EngageOptions) -> None:
     if ai and opts.actor_model != "pid" and not Path(opts.actor_model).is_file():
         raise ConfigError(f"--actor-model: {opts.actor_model} does not exist (train one with "
                           "bvr-train-actor, or fly the PID baseline with --actor-model pid)")
-    if "bayes" in seats.values() and not Path(opts.network).is_file():
-        raise ConfigError(f"--network: {opts.network} does not exist (fit one with "
-                          "bvr-train-tactics)")
+    if "bayes" in seats.values():
+        if not Path(opts.network).is_file():
+            raise ConfigError(f"--network: {opts.network} does not exist (fit one with "
+                              "bvr-train-tactics)")
+        # The tactics nodes decide on the runtime tables beside the network, not on the .bif.
+        try:
+            runtime = runtime_path(opts.network)
+        except ValueError as exc:
+            raise ConfigError(f"--network: {exc}") from exc
+        if not runtime.is_file():
+            raise ConfigError(f"--network: {runtime} does not exist (the runtime tables the "
+                              "tactics nodes load; bvr-train-tactics writes them)")
 
 
 # --------------------------------------------------------------------------- domain

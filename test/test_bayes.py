@@ -157,7 +157,8 @@ def test_soft_evidence_mixes_the_hard_posteriors(selector):
 @pytest.mark.parametrize("suffix", ["bif", "xmlbif"])
 def test_file_round_trip_gives_the_same_posteriors(selector, probes, tmp_path, suffix):
     paths = selector.save(tmp_path / "tactics")
-    assert {p.name for p in paths.values()} == {"tactics.bif", "tactics.xmlbif", "tactics.json"}
+    assert {p.name for p in paths.values()} == {"tactics.bif", "tactics.xmlbif", "tactics.json",
+                                                "tactics.npz"}
     meta = json.loads(paths["json"].read_text())
     assert meta["data_size"] == N_TRAIN and meta["prior"]["prior_type"] == "backoff"
     assert meta["states"][MANEUVER_NODE] == list(MANEUVER_NAMES)

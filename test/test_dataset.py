@@ -116,7 +116,7 @@ def test_training_writes_artifacts_that_reload_to_the_same_posteriors(made,
         assert ev["n"] == meta["test_rows"] and np.sum(ev["confusion"]) == ev["n"]
     assert meta["dataset"]["engagements"] == N_ENGAGEMENTS
     assert "per_engagement" not in meta["dataset"]
-    assert meta["round_trip_max_abs_diff"] == {"bif": 0.0, "xmlbif": 0.0}
+    assert meta["round_trip_max_abs_diff"] == {"bif": 0.0, "xmlbif": 0.0, "npz": 0.0}
     assert (stem.parent / "tactics_dataset.json").is_file()
     # A fresh fit on the same rows (same seed) gives the same network as both files hold.
     refit = TacticSelector.fit([train_tactics.hard_evidence(r) for r in train_rows],

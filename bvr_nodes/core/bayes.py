@@ -37,16 +37,24 @@ Inference — three kinds of evidence:
 
 Two exact implementations that must agree (a test checks it): pgmpy ``VariableElimination``
 (:meth:`TacticSelector.posterior_ve`, the reference) and a numpy fast path
-(:meth:`TacticSelector.posterior_array`). Because the parents are independent roots and
-Maneuver is their only child, P(M | e) = Σ_x Π_i q_i(x_i) · P(M | x) with q_i the one-hot
+(:meth:`TacticSelector.posterior_array`, delegated to
+:class:`~bvr_nodes.core.tactic_tables.TacticTables`). Because the parents are independent roots
+and Maneuver is their only child, P(M | e) = Σ_x Π_i q_i(x_i) · P(M | x) with q_i the one-hot
 state of a hard parent, its prior for a missing one, and prior·μ normalised for a soft one:
 a direct index into the cached CPD tensor for full evidence, a few small tensor contractions
 otherwise — microseconds instead of pgmpy's milliseconds.
 
-Artifacts: ``<stem>.bif`` and ``<stem>.xmlbif`` (exact round trip, no pickle) and
-``<stem>.json`` metadata (data size, prior, accuracy, fuzzy parameters, versions). Loading
-checks the structure, the state sets and that the metadata's fuzzy parameters are the ones this
-code uses: a network fitted on another fuzzification would silently decide wrong.
+Artifacts (:meth:`TacticSelector.save`):
+
+| file | content | read by |
+| --- | --- | --- |
+| ``<stem>.bif``, ``<stem>.xmlbif`` | the network (exact round trip, no pickle) | :meth:`TacticSelector.load` (pgmpy) |
+| ``<stem>.npz`` | runtime tables: Maneuver CPD, root priors, state names, hashes of the two above | :meth:`TacticTables.load <bvr_nodes.core.tactic_tables.TacticTables.load>` (numpy only): ``tactics_node``, the runner |
+| ``<stem>.json`` | metadata: data size, prior, accuracy, fuzzy parameters, versions | both |
+
+Loading checks the structure, the state sets and that the metadata's fuzzy parameters are the
+ones this code uses (:func:`~bvr_nodes.core.tactic_tables.read_metadata`): a network fitted on
+another fuzzification would silently decide wrong.
 """
 
 from __future__ import annotations
@@ -65,6 +73,17 @@ from bvr_nodes.core import fuzzy
 from bvr_nodes.core.config import from_dict
 from bvr_nodes.core.maneuvers import MANEUVER_NAMES, MANEUVERS, Maneuver
 from bvr_nodes.core.situation import Situation
+from bvr_nodes.core.tactic_tables import (
+    MANEUVER_NODE,
+    RUNTIME_SUFFIX,
+    STATES,
+    VARIABLES,
+    Evidence,
+    SoftEvidence,
+    TacticTables,
+    read_metadata,
+)
+from bvr_nodes.core.tactic_tables import evidence as _evidence
 
 with warnings.catch_warnings():
     # pgmpy 1.1.2 warns about its own deprecated modules on import; nothing for us to act on.
@@ -76,14 +95,8 @@ with warnings.catch_warnings():
     from pgmpy.models import DiscreteBayesianNetwork
     from pgmpy.parameter_estimator import DiscreteBayesianEstimator
 
-MANEUVER_NODE = "Maneuver"
-VARIABLES = fuzzy.VARIABLES
-STATES: dict[str, tuple[str, ...]] = {**fuzzy.STATES, MANEUVER_NODE: MANEUVER_NAMES}
 METADATA_FORMAT = "bvr_nodes.tactic_network"
 METADATA_VERSION = 1
-
-Evidence = Mapping[str, str]
-SoftEvidence = Mapping[str, Mapping[str, float]]
 
 
 @dataclass(frozen=True)
@@ -224,10 +237,11 @@ class TacticSelector:
 
     def __init__(self, model: DiscreteBayesianNetwork, metadata: Mapping[str, Any] | None = None):
         self.model = model
-        self.metadata: dict[str, Any] = dict(metadata or {})
         self._check_structure()
-        self._table, self._priors = self._cache_tables()
-        self._index = {v: {s: i for i, s in enumerate(STATES[v])} for v in VARIABLES}
+        # The runtime form owns the fast path; sharing its metadata dict keeps updates (e.g.
+        # the training figures) in what save() writes to every artifact.
+        self.tables = TacticTables(*self._cache_tables(), metadata)
+        self.metadata: dict[str, Any] = self.tables.metadata
         self._ve = VariableElimination(model)
 
     # -- construction ------------------------------------------------------------------------
@@ -275,30 +289,9 @@ class TacticSelector:
 
     # -- evidence ----------------------------------------------------------------------------
 
-    @staticmethod
-    def evidence(situation: Situation, soft: bool = False) -> tuple[dict[str, str],
-                                                                      dict[str, dict[str, float]]]:
-        """(hard evidence, virtual evidence) of ``situation``; unknown inputs appear in neither.
-
-        ``soft=False``: every known variable as its hard state. ``soft=True``: the four scores as
-        membership degrees (virtual evidence), the binaries stay hard (their triangular degrees
-        of a 0/1 signal are crisp anyway).
-        """
-        values = fuzzy.values_of(situation)
-        hard: dict[str, str] = {}
-        virtual: dict[str, dict[str, float]] = {}
-        for v, x in values.items():
-            if math.isnan(x):
-                continue  # Unknown: left out of the query, never a state.
-            if soft and v in fuzzy.SCORE_SETS:
-                mu = fuzzy.score_degrees(v, x)
-                if mu is not None:
-                    virtual[v] = mu
-            else:
-                s = fuzzy.state(v, x)
-                if s is not None:
-                    hard[v] = s
-        return hard, virtual
+    #: (hard evidence, virtual evidence) of a situation
+    #: (:func:`~bvr_nodes.core.tactic_tables.evidence`).
+    evidence = staticmethod(_evidence)
 
     # -- inference ---------------------------------------------------------------------------
 
@@ -306,32 +299,10 @@ class TacticSelector:
                         virtual: SoftEvidence | None = None) -> np.ndarray:
         """Exact P(Maneuver | evidence), numpy fast path; array in :data:`MANEUVER_NAMES` order.
 
-        A variable absent from both mappings is summed out over its prior.
+        A variable absent from both mappings is summed out over its prior; the formula lives
+        in :class:`~bvr_nodes.core.tactic_tables.TacticTables` alone.
         """
-        index: list[int | slice] = []
-        weights: list[np.ndarray] = []
-        for i, v in enumerate(VARIABLES):
-            s = evidence.get(v)
-            if s is not None:
-                try:
-                    index.append(self._index[v][s])
-                except KeyError:
-                    raise ValueError(f"variable {v}: unknown state {s!r}") from None
-                continue
-            index.append(slice(None))
-            w = self._priors[i]
-            if virtual is not None and v in virtual:
-                lik = np.array([virtual[v].get(st, 0.0) for st in STATES[v]], dtype=float)
-                w = w * lik
-            total = w.sum()
-            # A likelihood that rules out every state carries no usable evidence: use the prior.
-            weights.append(w / total if total > 0.0 else self._priors[i])
-        sub = self._table[tuple(index)]
-        for w in weights:
-            sub = np.tensordot(w, sub, axes=(0, 0))
-        if not weights:
-            return sub.copy()
-        return sub / sub.sum()
+        return self.tables.posterior_array(evidence, virtual)
 
     def posterior_ve(self, evidence: Evidence, virtual: SoftEvidence | None = None) -> np.ndarray:
         """Same posterior by pgmpy ``VariableElimination`` (the reference; ~ms per query)."""
@@ -360,14 +331,11 @@ class TacticSelector:
 
     def decide(self, situation: Situation, soft: bool = False) -> tuple[Maneuver, dict[str, float]]:
         """The most probable maneuver and the whole posterior."""
-        hard, virtual = self.evidence(situation, soft)
-        p = self.posterior_array(hard, virtual)
-        return MANEUVERS[int(np.argmax(p))], dict(zip(MANEUVER_NAMES, p.tolist()))
+        return self.tables.decide(situation, soft)
 
     def predict(self, evidence: Evidence, virtual: SoftEvidence | None = None) -> Maneuver:
         """Argmax maneuver for explicit evidence (unknown = absent or ``None``)."""
-        known = {v: s for v, s in evidence.items() if s is not None}
-        return MANEUVERS[int(np.argmax(self.posterior_array(known, virtual)))]
+        return self.tables.predict(evidence, virtual)
 
     def evaluate(self, rows: Sequence[Mapping[str, str | None]],
                  labels: Sequence[str]) -> dict[str, Any]:
@@ -405,7 +373,8 @@ class TacticSelector:
         }
 
     def save(self, stem: str | Path) -> dict[str, Path]:
-        """Write ``<stem>.bif``, ``<stem>.xmlbif`` and ``<stem>.json``; returns the paths."""
+        """Write ``<stem>.bif``, ``<stem>.xmlbif``, ``<stem>.json`` and the runtime
+        ``<stem>.npz`` (:meth:`save_runtime`); returns the paths by kind."""
         stem = Path(stem)
         stem.parent.mkdir(parents=True, exist_ok=True)
         paths = {"bif": stem.with_name(stem.name + ".bif"),
@@ -415,7 +384,17 @@ class TacticSelector:
         self.model.save(str(paths["xmlbif"]), filetype="xmlbif")
         paths["json"].write_text(json.dumps(self.full_metadata(), indent=2, sort_keys=True) + "\n",
                                  encoding="utf-8")
+        paths["npz"] = self.save_runtime(stem)
         return paths
+
+    def save_runtime(self, stem: str | Path) -> Path:
+        """Write only the runtime tables ``<stem>.npz``, recording the hashes of the
+        ``<stem>.bif`` / ``<stem>.xmlbif`` beside it (those must be this network's files:
+        the loader checks the ``.npz`` against them). Returns its path."""
+        stem = Path(stem)
+        sources = {k: stem.with_name(f"{stem.name}.{k}") for k in ("bif", "xmlbif")}
+        return self.tables.save(stem.with_name(stem.name + RUNTIME_SUFFIX),
+                                {k: p for k, p in sources.items() if p.is_file()})
 
     @classmethod
     def load(cls, path: str | Path) -> TacticSelector:
@@ -432,15 +411,7 @@ class TacticSelector:
             model = DiscreteBayesianNetwork.load(str(path), filetype=filetype)
         except Exception as exc:  # pgmpy's readers raise many types on a bad file.
             raise ValueError(f"{path}: cannot read the network ({exc})") from exc
-        meta_path = path.with_suffix(".json")
-        metadata: dict[str, Any] = {}
-        if meta_path.exists():
-            metadata = json.loads(meta_path.read_text(encoding="utf-8"))
-            if metadata.get("fuzzy", fuzzy.parameters()) != fuzzy.parameters():
-                raise ValueError(f"{meta_path}: the network was fitted with other fuzzy "
-                                 f"parameters than this code uses")
-            for key in ("format", "version", "pgmpy", "variables", "states", "fuzzy"):
-                metadata.pop(key, None)
+        metadata = read_metadata(path.with_suffix(".json"))
         try:
             return cls(model, metadata)
         except ValueError as exc:

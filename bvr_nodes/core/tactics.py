@@ -4,7 +4,7 @@ One :meth:`Tactician.decide` per situation (every 0.2 s agent step):
 
 | order | what | where |
 | --- | --- | --- |
-| 1 | posterior P(maneuver given situation): the Bayesian network (hard or soft evidence) or the expert rules as a one-hot posterior | :class:`~bvr_nodes.core.bayes.TacticSelector`, :func:`~bvr_nodes.core.expert.choose` |
+| 1 | posterior P(maneuver given situation): the Bayesian network (hard or soft evidence) or the expert rules as a one-hot posterior | :class:`~bvr_nodes.core.tactic_tables.TacticTables`, :func:`~bvr_nodes.core.expert.choose` |
 | 2 | keep the flown maneuver or switch | :class:`DecisionGate` |
 | 3 | setpoint of the flown maneuver in *this* situation (headings move with it) | :func:`~bvr_nodes.core.maneuvers.setpoint` |
 
@@ -12,7 +12,7 @@ Policies:
 
 | policy | posterior | needs |
 | --- | --- | --- |
-| ``bayes`` | the network's, full / partial (NaN inputs left out) or, with ``soft_evidence``, the four scores as membership degrees (virtual evidence) | a fitted :class:`~bvr_nodes.core.bayes.TacticSelector` |
+| ``bayes`` | the network's, full / partial (NaN inputs left out) or, with ``soft_evidence``, the four scores as membership degrees (virtual evidence) | the fitted network's runtime tables (:class:`~bvr_nodes.core.tactic_tables.TacticTables`, numpy only) or a :class:`~bvr_nodes.core.bayes.TacticSelector` (same posterior) |
 | ``expert`` | 1 on the expert's maneuver, 0 elsewhere | nothing |
 
 Decision rule (:class:`DecisionGate`): the first situation decides the argmax. After that, at a
@@ -25,7 +25,8 @@ the argmax go to the first maneuver in Table 1 order. Stamps are integer nanosec
 time, as on the topics (step ``k`` is ``k × 200 000 000`` ns).
 
 This is what ``tactics_node`` runs per ``<ac>/situation`` message and what the in-process
-runner (:mod:`bvr_nodes.core.runner`) runs per step, so both decide identically.
+runner (:mod:`bvr_nodes.core.runner`) runs per step, so both decide identically. Neither
+imports pgmpy: :meth:`Tactician.from_network` loads the runtime tables beside the network.
 """
 
 from __future__ import annotations
@@ -33,9 +34,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Protocol
 
 from bvr_nodes.core import expert
-from bvr_nodes.core.bayes import TacticSelector
 from bvr_nodes.core.maneuvers import (
     MANEUVER_NAMES,
     MANEUVERS,
@@ -45,6 +46,7 @@ from bvr_nodes.core.maneuvers import (
     setpoint,
 )
 from bvr_nodes.core.situation import Situation
+from bvr_nodes.core.tactic_tables import TacticTables
 
 POLICIES: tuple[str, ...] = ("bayes", "expert")
 NS_PER_S = 1_000_000_000
@@ -55,6 +57,15 @@ HYSTERESIS_RANGE = (0.0, 1.0)
 #: One-hot posteriors of the expert, built once (copied per call: callers may keep them).
 _ONE_HOT: dict[Maneuver, dict[str, float]] = {
     m: {n: float(n == m.value) for n in MANEUVER_NAMES} for m in MANEUVERS}
+
+
+class TacticModel(Protocol):
+    """What the ``bayes`` policy needs of a network: :class:`TacticTables` (the runtime form)
+    or :class:`~bvr_nodes.core.bayes.TacticSelector` (the fitted one) both qualify."""
+
+    metadata: dict[str, Any]
+
+    def posterior(self, situation: Situation, soft: bool = False) -> dict[str, float]: ...
 
 
 class DecisionGate:
@@ -136,7 +147,7 @@ class Tactician:
     | argument | default | meaning |
     | --- | --- | --- |
     | policy | ``bayes`` | ``bayes`` or ``expert`` (:data:`POLICIES`) |
-    | selector | ``None`` | the fitted network; required for ``bayes``, ignored for ``expert`` |
+    | selector | ``None`` | the network (:class:`TacticModel`); required for ``bayes``, ignored for ``expert`` |
     | soft_evidence | false | ``bayes``: the scores as membership degrees (virtual evidence) |
     | config | :class:`ManeuverConfig` defaults | maneuver library parameters |
     | decision_period_s | 1.0 | sim s between decisions, [0, 600]; 0 = every step |
@@ -146,7 +157,7 @@ class Tactician:
     the argument.
     """
 
-    def __init__(self, policy: str = "bayes", selector: TacticSelector | None = None, *,
+    def __init__(self, policy: str = "bayes", selector: TacticModel | None = None, *,
                  soft_evidence: bool = False, config: ManeuverConfig | None = None,
                  decision_period_s: float = 1.0, hysteresis: float = 0.1) -> None:
         if policy not in POLICIES:
@@ -169,9 +180,10 @@ class Tactician:
 
     @classmethod
     def from_network(cls, path: str | Path, **kwargs: object) -> Tactician:
-        """A ``bayes`` tactician on the network at ``path`` (``.bif``/``.xmlbif``, its
-        ``.json`` beside it); ``kwargs`` as for the constructor. ``ValueError`` on a bad file."""
-        return cls("bayes", TacticSelector.load(path), **kwargs)  # type: ignore[arg-type]
+        """A ``bayes`` tactician on the network at ``path``: its runtime tables, the ``.npz``
+        beside a ``.bif``/``.xmlbif`` or the ``.npz`` itself (:meth:`TacticTables.load`);
+        ``kwargs`` as for the constructor. ``ValueError`` on a missing or bad file."""
+        return cls("bayes", TacticTables.load(path), **kwargs)  # type: ignore[arg-type]
 
     @property
     def current(self) -> Maneuver | None:

@@ -6,6 +6,8 @@
 | ``ppo.pt`` | plain PPO actor (no PHP, ROW ≡ 1) |
 | ``full_roll.pt`` | PHP, full roll restriction (ROW ≡ 1) |
 | ``no_roll.pt`` | PHP, no roll restriction (ROW ≡ 0) |
+| ``tactics.bif`` / ``.xmlbif`` | fitted Bayesian tactic network (pgmpy; fitting and reference) |
+| ``tactics.npz`` | the same network as numpy tables: what ``tactics_node`` and the runner load |
 
 Each ``.json`` beside a model records steps, wall time, seed, config and evaluation figures.
 """

@@ -20,7 +20,7 @@ unreadable file exits 2 with one stderr line naming the parameter)
 | name | type | default | meaning |
 | --- | --- | --- | --- |
 | ``policy`` | string | ``bayes`` | ``bayes``: the Bayesian network; ``expert``: the expert rules (one-hot posterior) |
-| ``network_path`` | string | shipped ``bvr_nodes/models/tactics.bif`` | fitted network (``.bif`` / ``.xmlbif``, its ``.json`` beside it); needed for ``bayes`` only |
+| ``network_path`` | string | shipped ``bvr_nodes/models/tactics.bif`` | fitted network: a ``.bif`` / ``.xmlbif`` whose runtime tables ``<stem>.npz`` (and ``<stem>.json``) lie beside it, or that ``.npz`` itself; needed for ``bayes`` only |
 | ``soft_evidence`` | bool | false | ``bayes``: feed the scores as membership degrees (virtual evidence) instead of hard states |
 | ``maneuver_config`` | string | ``""`` | YAML mapping of :class:`~bvr_nodes.core.maneuvers.ManeuverConfig` keys; empty = defaults |
 | ``decision_period_s`` | double [0, 600] | 1.0 | sim seconds between decisions, measured on the situation stamps; 0 = every step |
@@ -30,6 +30,10 @@ Decision rule: see :mod:`bvr_nodes.core.tactics` (decision period, hysteresis, T
 pre-emption, restart on a time jump). The ``tactic`` posterior is the policy's of each step; the
 flown maneuver is logged when it changes. A situation with unknown field names is rejected
 (logged, counted; no setpoint).
+
+The node decides on the network's runtime tables
+(:class:`~bvr_nodes.core.tactic_tables.TacticTables`, numpy only): importing pgmpy and pandas
+would cost every tactics process ~410 MB and ~3.6 s at start-up.
 """
 
 from __future__ import annotations
@@ -44,10 +48,10 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from bvr_nodes.core.bayes import TacticSelector
 from bvr_nodes.core.config import ConfigError, to_dict
 from bvr_nodes.core.maneuvers import MANEUVER_NAMES, ManeuverConfig, Setpoint
 from bvr_nodes.core.situation import Situation
+from bvr_nodes.core.tactic_tables import TacticTables
 from bvr_nodes.core.tactics import (
     DECISION_PERIOD_RANGE_S,
     HYSTERESIS_RANGE,
@@ -74,7 +78,8 @@ class TacticsNode(Node):
         super().__init__("tactics_node")
         policy = self._declare("policy", "bayes", f"tactic policy, one of {POLICIES}")
         network = self._declare("network_path", DEFAULT_NETWORK,
-                                "fitted tactic network (.bif/.xmlbif); used by policy 'bayes'")
+                                "fitted tactic network (.bif/.xmlbif with its .npz beside "
+                                "it, or the .npz); used by policy 'bayes'")
         soft = self._declare("soft_evidence", False,
                              "bayes: scores as membership degrees (virtual evidence)")
         config_path = self._declare("maneuver_config", "",
@@ -138,7 +143,7 @@ class TacticsNode(Node):
             MANEUVER_NAMES, [d.posterior[m] for m in MANEUVER_NAMES], stamp))
 
 
-def _load_network(path: str) -> TacticSelector:
+def _load_network(path: str) -> TacticTables:
     if not path:
         raise ConfigError("parameter network_path: empty, but policy 'bayes' needs a network "
                           "(or set policy:=expert)")
@@ -146,9 +151,10 @@ def _load_network(path: str) -> TacticSelector:
         raise ConfigError(f"parameter network_path: {path} does not exist (policy 'bayes' needs "
                           "a fitted network: set network_path, or policy:=expert)")
     try:
-        return TacticSelector.load(path)
+        return TacticTables.load(path)
     except (OSError, ValueError) as exc:
-        raise ConfigError(f"parameter network_path: {exc}") from exc
+        detail = " ".join(str(exc).split())  # one stderr line, whatever numpy's error spans
+        raise ConfigError(f"parameter network_path: {detail}") from exc
 
 
 def _load_maneuver_config(path: str) -> ManeuverConfig:

@@ -15,11 +15,12 @@ held-out **test** engagements against the expert's label:
 Each figure: accuracy, per-class recall (NaN for a class without test rows) and the confusion
 matrix (rows: expert, columns: network, :data:`~bvr_nodes.core.maneuvers.MANEUVER_NAMES` order).
 
-Outputs ``<out>.bif``, ``<out>.xmlbif`` and ``<out>.json`` (default ``--out`` is the shipped
-``bvr_nodes/models/tactics``); the metadata holds the data size, the prior, ``accuracy`` (the
-three held-out accuracies), ``evaluation`` (everything above), the dataset's sidecar (without
-its per-engagement list) and a BIF / XMLBIF round-trip check (largest posterior difference on
-the test rows after reloading both files). Beside the model the sidecar itself is copied as
+Outputs ``<out>.bif``, ``<out>.xmlbif``, ``<out>.json`` and the runtime tables ``<out>.npz``
+(what ``tactics_node`` loads; default ``--out`` is the shipped ``bvr_nodes/models/tactics``);
+the metadata holds the data size, the prior, ``accuracy`` (the three held-out accuracies),
+``evaluation`` (everything above), the dataset's sidecar (without its per-engagement list) and
+a BIF / XMLBIF / NPZ round-trip check (largest posterior difference on the test rows after
+reloading each file). Beside the model the sidecar itself is copied as
 ``<out>_dataset.json``.
 
 Usage: ``bvr-train-tactics [--dataset out/tactics_dataset] [--out bvr_nodes/models/tactics]
@@ -42,6 +43,7 @@ from bvr_nodes.core import fuzzy
 from bvr_nodes.core.bayes import PriorConfig, TacticSelector
 from bvr_nodes.core.config import ConfigError
 from bvr_nodes.core.maneuvers import MANEUVER_NAMES
+from bvr_nodes.core.tactic_tables import TacticTables
 from bvr_nodes.models import model_path
 from bvr_nodes.training.dataset import read_rows
 
@@ -100,8 +102,9 @@ def round_trip(selector: TacticSelector, paths: Mapping[str, Path],
                evidence: Sequence[tuple[Hard, Soft | None]]) -> dict[str, float]:
     """Largest |posterior difference| after reloading each saved file, over ``evidence``."""
     out = {}
-    for kind in ("bif", "xmlbif"):
-        other = TacticSelector.load(paths[kind])
+    for kind in ("bif", "xmlbif", "npz"):
+        other = TacticTables.load(paths[kind]) if kind == "npz" \
+            else TacticSelector.load(paths[kind])
         worst = 0.0
         for hard, virtual in evidence:
             known = {v: s for v, s in hard.items() if s is not None}
@@ -185,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dataset", default="out/tactics_dataset",
                     help="folder holding dataset.csv and dataset.json (bvr-make-dataset --out)")
-    ap.add_argument("--out", default=DEFAULT_OUT, help="output stem (.bif/.xmlbif/.json)")
+    ap.add_argument("--out", default=DEFAULT_OUT, help="output stem (.bif/.xmlbif/.json/.npz)")
     ap.add_argument("--prior", default="backoff", choices=("backoff", "dirichlet", "BDeu", "K2"),
                     help="Dirichlet prior of the Bayesian estimation (PriorConfig)")
     ap.add_argument("--pseudo-count", type=float, default=1.0, help="PriorConfig.pseudo_count")
@@ -212,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
         for m, r in ev["full"]["recall"].items()))
     print(_table(ev["full"]))
     print(f"round trip max |dP|: {meta['round_trip_max_abs_diff']}")
-    print(f"saved {args.out}.bif / .xmlbif / .json")
+    print(f"saved {args.out}.bif / .xmlbif / .json / .npz")
     if ev["full"]["accuracy"] < TARGET_ACCURACY:
         print(f"warning: held-out accuracy below the {TARGET_ACCURACY:.0%} target",
               file=sys.stderr)

@@ -65,8 +65,10 @@ class ActorCritic(nn.Module):
 
 def to_command(action: np.ndarray) -> Command:
     """Normalised policy action → :class:`Command` (clip to [-1, 1]; throttle = (a₃ + 1) / 2)."""
-    a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-    return Command(float(a[0]), float(a[1]), float(a[2]), float((a[3] + 1.0) / 2.0))
+    # Plain floats: np.clip on a 4-vector costs more than the rest of the env's step overhead.
+    # min/max keep a NaN as NaN (max(nan, -1) is nan), as np.clip does.
+    ail, ele, rud, thr = (min(max(float(x), -1.0), 1.0) for x in action)
+    return Command(ail, ele, rud, (thr + 1.0) / 2.0)
 
 
 class ModelLoadError(RuntimeError):

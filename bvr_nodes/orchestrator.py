@@ -8,9 +8,9 @@ graph: a free ``ROS_DOMAIN_ID`` (probed, in :data:`DOMAIN_RANGE`) and
 | process | namespace | parameters (``<out>/params.yaml``) |
 | --- | --- | --- |
 | ``recorder_node`` | ``/`` | ``bag_path=<out>/bag``, sim-time log times, deep queues (all topics) |
-| ``situation_node`` | ``/<ac>`` | map origin of the scenario, ``use_sim_time`` |
+| ``situation_node`` | ``/<ac>`` | ``use_sim_time`` |
 | ``tactics_node`` | ``/<ac>`` | ``policy`` (``bayes`` / ``expert``), ``network_path``, ``use_sim_time`` |
-| ``actor_node`` | ``/<ac>`` | ``model_path`` (``--actor-model``; ``pid`` for the scripted seat), map origin, ``use_sim_time`` |
+| ``actor_node`` | ``/<ac>`` | ``model_path`` (``--actor-model``; ``pid`` for the scripted seat), ``use_sim_time`` |
 | ``teleop_node`` | ``/<ac>`` | human seat only: runs in the foreground terminal, ``use_sim_time`` |
 | ``simulator_node`` | ``/`` | ``scenario=<out>/scenario.yaml`` (seed, time limit, mode, seats applied) |
 
@@ -267,9 +267,9 @@ def endpoints(spec: NodeSpec, seat_has_tactics: bool = True) -> dict[str, list[s
     """The topics a node publishes (``pub``) and subscribes (``sub``) once it is up."""
     ns = f"/{spec.namespace}" if spec.namespace else ""
     rel = {
-        "situation_node": (["situation"], ["odom", "sensors"]),
+        "situation_node": (["situation"], ["state", "sensors"]),
         "tactics_node": (["setpoint", "tactic"], ["situation"]),
-        "actor_node": (["control"], ["odom"] + (["setpoint"] if seat_has_tactics else [])),
+        "actor_node": (["control"], ["state"] + (["setpoint"] if seat_has_tactics else [])),
         "teleop_node": (["control"], []),
     }
     if spec.exe in rel:
@@ -301,8 +301,6 @@ def base_parameters(config_dir: Path | None) -> dict[str, dict[str, Any]]:
 def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: EngageOptions,
                     base: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """The round's parameter file: fully qualified node name → ``{"ros__parameters": ...}``."""
-    origin = {"origin_lat_deg": float(scenario.get("origin_lat_deg", 30.0)),
-              "origin_lon_deg": float(scenario.get("origin_lon_deg", 120.0))}
     out = opts.out.resolve()
     run: dict[str, dict[str, Any]] = {
         "simulator_node": {"scenario": str(out / "scenario.yaml"), "mode": "",
@@ -310,7 +308,7 @@ def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: E
                            "startup_timeout_s": float(opts.startup_timeout_s)},
         "recorder_node": {"bag_path": str(out / "bag"), "use_sim_time": True,
                           "queue_depth": RECORDER_QUEUE_DEPTH, "discovery_period_s": 0.1},
-        "situation_node": {**origin, "use_sim_time": True},
+        "situation_node": {"use_sim_time": True},
         "teleop_node": {"use_sim_time": True},
     }
     params = {}
@@ -324,7 +322,7 @@ def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: E
         elif n.exe == "actor_node":
             model = "pid" if n.seat == "scripted" or opts.actor_model == "pid" \
                 else str(Path(opts.actor_model).resolve())
-            values.update(origin, model_path=model, use_sim_time=True)
+            values.update(model_path=model, use_sim_time=True)
             if scenario.get("mode", "lockstep") == "lockstep":
                 # Longer than the simulator's resend period, shorter than its lockstep
                 # timeout: a lost setpoint is repaired by a resend, never flown around.

@@ -131,6 +131,14 @@ def test_command_joy_round_trip_with_stamp_and_fire() -> None:
     assert not convert.joy_fire(Joy(axes=[0.0] * 4))  # no buttons: not pressed
 
 
+def test_command_as_sent_is_what_the_simulator_gets_from_joy() -> None:
+    # Command.as_sent is the runner's model of <ac>/control: float32 axes, then from_axes.
+    for cmd in (Command(0.1, -0.2, 0.3, (0.0654 + 1.0) / 2.0), Command(1.5, -2.0, 0.0, 1.2)):
+        got, _ = convert.joy_to_command(convert.command_to_joy(cmd, 0))
+        assert cmd.as_sent() == got
+    assert Command(0.1, 0.0, 0.0, 0.5).as_sent() != Command(0.1, 0.0, 0.0, 0.5)  # 0.1 rounds
+
+
 # --- sensors and named vectors ---------------------------------------------------------------
 
 def _same(a: float, b: float) -> bool:

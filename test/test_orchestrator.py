@@ -92,7 +92,7 @@ def test_each_seat_gets_its_processes_and_parameters(tmp_path: Path, blue: str,
         assert p["/red/actor_node"]["setpoint_timeout_s"] < scenario["lockstep_timeout_s"]
     if blue == "scripted":
         assert p["/blue/actor_node"]["model_path"] == "pid"  # holds its initial flight
-        assert orch.endpoints(nodes[-2], seat_has_tactics=False)["sub"] == ["/blue/odom"]
+        assert orch.endpoints(nodes[-2], seat_has_tactics=False)["sub"] == ["/blue/state"]
     if blue == "expert":
         assert p["/blue/tactics_node"]["policy"] == "expert"
         assert "network_path" not in p["/blue/tactics_node"]

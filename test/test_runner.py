@@ -86,9 +86,10 @@ def test_trace_follows_the_graph_order() -> None:
             assert sit.own_altitude_m == state.altitude_m  # assessed from state k itself
             assert sp == setpoint(rec.maneuvers[name], sit, config)
             assert rec.fire[name] == sp.fire
-            # The command of step k is the controller's answer to state k and setpoint k.
+            # The command of step k is the controller's answer to state k and setpoint k, as
+            # <ac>/control (float32 axes) delivers it to the graph's simulator.
             cmd = replay[name].act(state, sp.heading_rad, sp.altitude_m, sp.speed_mps, sp.row)
-            assert cmd == rec.commands[name]
+            assert cmd.as_sent() == rec.commands[name]
             assert math.fsum(rec.posteriors[name].values()) == pytest.approx(1.0)
     # Step k's states are what the world held before its step k: the next record moved on.
     assert trace[1].states["red"].time_s > trace[0].states["red"].time_s

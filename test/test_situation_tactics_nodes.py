@@ -23,14 +23,13 @@ import numpy as np
 import pytest
 import rclpy
 import yaml
-from nav_msgs.msg import Odometry
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState, Joy
 
-from bvr_nodes.core import bayes, expert, frames
+from bvr_nodes.core import bayes, expert
 from bvr_nodes.core.maneuvers import MANEUVER_NAMES, Setpoint
 from bvr_nodes.core.situation import Situation, assess
 from bvr_nodes.nodes import convert, share_path
@@ -91,7 +90,6 @@ def network(tmp_path_factory: pytest.TempPathFactory) -> Path:
      "network_path"),
     ("tactics_node", ["-p", "policy:=fuzzy"], "policy"),
     ("tactics_node", ["-p", "policy:=expert", "-p", "hysteresis:=1.5"], "hysteresis"),
-    ("situation_node", ["-p", "origin_lat_deg:=91.0"], "origin_lat_deg"),
 ])
 def test_bad_parameter_fails_at_start_naming_it(exe: str, ros_args: list[str],
                                                 parameter: str) -> None:
@@ -121,16 +119,16 @@ class RedPilot(Node):
 
     def __init__(self, context: Context) -> None:
         super().__init__("red_test_pilot", context=context)
-        self.odoms: dict[int, Odometry] = {}
+        self.states: dict[int, JointState] = {}
         self.sensors: dict[int, JointState] = {}
         self.situations: dict[int, JointState] = {}
         self.setpoints: dict[int, JointState] = {}
         self.tactics: dict[int, JointState] = {}
-        self.order: dict[str, list[int]] = {"odom": [], "setpoint": [], "tactic": []}
+        self.order: dict[str, list[int]] = {"state": [], "setpoint": [], "tactic": []}
         self.pending: dict[int, float] = {}
         self.late = 0
         self.control: Publisher | None = None
-        self.create_subscription(Odometry, "/red/odom", self.on_odom, STATE_QOS)
+        self.create_subscription(JointState, "/red/state", self.on_state, STATE_QOS)
         self.create_subscription(JointState, "/red/sensors", self._keep(self.sensors), STATE_QOS)
         self.create_subscription(JointState, "/red/situation", self._keep(self.situations),
                                  CHAIN_QOS)
@@ -141,10 +139,10 @@ class RedPilot(Node):
     def _keep(self, store: dict) -> Callable[[JointState], None]:
         return lambda msg: store.__setitem__(convert.time_to_ns(msg.header.stamp), msg)
 
-    def on_odom(self, msg: Odometry) -> None:
+    def on_state(self, msg: JointState) -> None:
         k = convert.time_to_ns(msg.header.stamp)
-        self.odoms[k] = msg
-        self.order["odom"].append(k)
+        self.states[k] = msg
+        self.order["state"].append(k)
         if k in self.setpoints:
             self._answer(k)
         else:
@@ -229,11 +227,8 @@ def test_graph_setpoints_stamped_like_the_states(tmp_path: Path, network: Path, 
                                                  policy: str) -> None:
     node, executor = pilot
     scenario = _short_scenario(tmp_path)
-    origin = yaml.safe_load(scenario.read_text("utf-8"))
-    lat0, lon0 = origin["origin_lat_deg"], origin["origin_lon_deg"]
     procs = {
-        "situation": _start("situation_node", "-p", f"origin_lat_deg:={lat0}",
-                            "-p", f"origin_lon_deg:={lon0}", ns="/red"),
+        "situation": _start("situation_node", ns="/red"),
         "tactics": _start("tactics_node", "-p", f"policy:={policy}",
                           "-p", f"network_path:={network}", ns="/red"),
         "simulator": _start("simulator_node", "-p", f"scenario:={scenario}",
@@ -242,9 +237,9 @@ def test_graph_setpoints_stamped_like_the_states(tmp_path: Path, network: Path, 
     outs: dict[str, str] = {}
     try:
         def ready() -> bool:
-            return ("simulator_node" in _publishers(node, "/red/odom")
+            return ("simulator_node" in _publishers(node, "/red/state")
                     and "simulator_node" in _publishers(node, "/red/sensors")
-                    and "situation_node" in _subscribers(node, "/red/odom")
+                    and "situation_node" in _subscribers(node, "/red/state")
                     and "situation_node" in _subscribers(node, "/red/sensors")
                     and "tactics_node" in _subscribers(node, "/red/situation")
                     and "tactics_node" in _publishers(node, "/red/setpoint"))
@@ -268,7 +263,7 @@ def test_graph_setpoints_stamped_like_the_states(tmp_path: Path, network: Path, 
     assert procs["situation"].returncode == 0 and procs["tactics"].returncode == 0, log
 
     # Every state answered by exactly one setpoint and one posterior, stamped exactly like it.
-    states = node.order["odom"]
+    states = node.order["state"]
     assert states == [k * STEP for k in range(n_states)], log
     assert node.order["setpoint"] == states, log
     assert node.order["tactic"] == states, log
@@ -285,11 +280,10 @@ def test_graph_setpoints_stamped_like_the_states(tmp_path: Path, network: Path, 
             assert sorted(tactic.position) == [0.0] * 5 + [1.0]
 
     # situation_node is conversion + core: the same assess() on what the aircraft heard.
-    plane = frames.LocalTangentPlane(math.radians(lat0), math.radians(lon0))
     assert sorted(node.situations) == states, log
     for k in states:
         report = convert.joint_state_to_sensor_report(node.sensors[k])
-        want = assess(convert.odom_to_state(node.odoms[k], plane), report)
+        want = assess(convert.joint_state_to_state(node.states[k]), report)
         got = node.situations[k]
         assert tuple(got.name) == Situation.field_names()
         bad = [(n, g, w) for n, g, w in zip(got.name, got.position, want.as_floats())

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+import struct
 from dataclasses import dataclass, fields
 
 import jsbsim
@@ -62,6 +63,17 @@ class Command:
                 raise ValueError(f"axis {name} is not finite ({v})")
         clamped = [min(max(v, lo), hi) for v, lo, hi in zip(values, cls.LOW, cls.HIGH)]
         return cls(*clamped), clamped != values
+
+    def as_sent(self) -> Command:
+        """This command as the simulator node flies it after ``<ac>/control``: every axis
+        rounded to float32 (``sensor_msgs/Joy`` axes are float32), then clamped as
+        :meth:`from_axes` does (non-finite axes raise ``ValueError``).
+
+        The in-process runner flies this, not the controller's float64 command: the last bits of
+        a throttle of ``(a + 1) / 2`` would otherwise make its engagement drift away from the
+        graph's within a minute (``test/test_parity.py``).
+        """
+        return Command.from_axes(struct.unpack("<4f", struct.pack("<4f", *self.as_tuple())))[0]
 
 
 @dataclass(frozen=True, slots=True)

@@ -8,7 +8,7 @@ Per agent step ``k`` (stamp ``k × 200 ms``), exactly the order of the lockstep 
 | 2 | situation_node: situation k | :func:`~bvr_nodes.core.situation.assess` |
 | 3 | tactics_node: posterior, gate, setpoint k | :meth:`~bvr_nodes.core.tactics.Tactician.decide` |
 | 4 | actor_node: command k (stamped k), fire = setpoint's | ``controller.act(...)`` |
-| 5 | simulator: all commands k in → ``world.step`` | :meth:`~bvr_nodes.core.world.World.step` |
+| 5 | simulator: all commands k in (``Joy``: float32 axes) → ``world.step`` | :meth:`~bvr_nodes.core.aircraft.Command.as_sent`, :meth:`~bvr_nodes.core.world.World.step` |
 
 The engagement ends as the simulator node's does: an outcome is decided, ``max_steps``
 (``ceil(max_time_s / 0.2 s)``) steps are flown, or nobody is flying. Aircraft without a pilot,
@@ -149,7 +149,7 @@ class StepRecord:
     | step, time_s | agent step k and its sim time (k × 0.2 s) |
     | states | state k of every aircraft (dead ones: their last state) |
     | situations, maneuvers, setpoints, posteriors | per tactical seat that flew this step |
-    | commands, fire | per seat that flew this step |
+    | commands, fire | per seat that flew this step (the command as sent: :meth:`~bvr_nodes.core.aircraft.Command.as_sent`) |
     """
 
     step: int
@@ -245,10 +245,11 @@ def run_engagement(scenario: Scenario, pilots: dict[str, Pilot | ScriptedPilot],
             if not alive[name]:
                 continue
             out = seats[name].step(states[name], world, name, stamp)
-            commands[name] = out.command
+            # What the graph's simulator flies: the command through <ac>/control's float32.
+            commands[name] = out.command.as_sent()
             fire[name] = out.fire
             if rec is not None:
-                rec.commands[name] = out.command
+                rec.commands[name] = commands[name]
                 rec.fire[name] = out.fire
                 if out.decision is not None:
                     rec.situations[name] = out.situation

@@ -4,22 +4,32 @@ Topics (relative: ``actor_node --ros-args -r __ns:=/red`` flies red)
 
 | topic | type | dir | content |
 | --- | --- | --- | --- |
-| ``odom`` | nav_msgs/Odometry | in | own state, ENU ``map`` pose, FLU twist |
+| ``state`` | sensor_msgs/JointState | in | own AircraftState, every field by name (exact: the simulator's float64 values) |
 | ``setpoint`` | sensor_msgs/JointState | in | heading_rad, altitude_m, speed_mps, row, fire |
-| ``control`` | sensor_msgs/Joy | out | axes [aileron, elevator, rudder, throttle], buttons [fire]; one per odom, stamped with that odom's time |
+| ``control`` | sensor_msgs/Joy | out | axes [aileron, elevator, rudder, throttle], buttons [fire]; one per state stamp, stamped with that state's time |
 
 Parameters
 
 | name | default | meaning |
 | --- | --- | --- |
 | ``model_path`` | shipped PHP-ROW actor | actor ``state_dict`` (``.pt``); ``pid`` flies the PID baseline |
-| ``origin_lat_deg``, ``origin_lon_deg`` | 30, 120 | scenario origin of the ENU ``map`` frame (for MSL altitude) |
 | ``sync_setpoint`` | true | once setpoints flow, wait (up to ``setpoint_timeout_s`` wall) for the setpoint stamped like the state, so a lockstep graph is deterministic |
 | ``setpoint_timeout_s`` | 0.5 | wall-clock wait for a matching setpoint before using the latest |
 
 Until the first setpoint arrives the actor holds the heading, altitude and speed of the first
 state it saw. The fire flag of the setpoint is forwarded on ``buttons[0]``. Non-finite setpoint
 values are rejected (logged, counted, previous setpoint kept).
+
+Why ``state`` and not ``odom``: the controller must see the state the in-process runner's
+controller sees, bit for bit (``test/test_parity.py``). Odometry carries neither Mach nor load
+factor, and its pose gives the MSL altitude, airspeed and attitude only through a second
+conversion whose last bits differ; over a few hundred steps those bits grow into a different
+engagement. ``<ac>/state`` is :class:`~bvr_nodes.core.aircraft.AircraftState` itself.
+
+A state whose stamp was already answered (the lockstep simulator sends an unanswered state
+again after 0.5 s wall, and the first copy may still have been on its way) is answered with the
+same command again without stepping the controller: a stateful controller (the PID
+integrators) must step once per sim step, as in the runner.
 """
 
 from __future__ import annotations
@@ -29,13 +39,12 @@ import sys
 import time
 
 import torch
-from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, Joy
 
-from bvr_nodes.core import frames
+from bvr_nodes.core.aircraft import AircraftState
 from bvr_nodes.core.maneuvers import Setpoint
 from bvr_nodes.core.pid import PidAutopilot
 from bvr_nodes.core.policy import ActorController, ModelLoadError
@@ -52,10 +61,6 @@ class ActorNode(Node):
         p = self.declare_parameter(
             "model_path", default_actor_path(),
             ParameterDescriptor(description="actor state_dict (.pt), or 'pid'")).value
-        lat0 = self.declare_parameter("origin_lat_deg", 30.0, ParameterDescriptor(
-            description="scenario origin latitude (deg)")).value
-        lon0 = self.declare_parameter("origin_lon_deg", 120.0, ParameterDescriptor(
-            description="scenario origin longitude (deg)")).value
         self.sync = self.declare_parameter("sync_setpoint", True, ParameterDescriptor(
             description="wait for the setpoint stamped like the state")).value
         self.timeout_s = self.declare_parameter("setpoint_timeout_s", 0.5, ParameterDescriptor(
@@ -64,14 +69,14 @@ class ActorNode(Node):
         # nodes for the cores (measured 10x slower with torch's default on 2 cores).
         torch.set_num_threads(1)
         self.controller = PidAutopilot() if p == "pid" else ActorController.from_file(p)
-        self.plane = frames.LocalTangentPlane(math.radians(lat0), math.radians(lon0))
         self.setpoints: dict[int, Setpoint] = {}
         self.latest: Setpoint | None = None
         self.hold: Setpoint | None = None
-        self.pending: tuple[int, Odometry, float] | None = None
+        self.pending: tuple[int, AircraftState, float] | None = None
+        self.answered: tuple[int, Joy] | None = None  # the last (stamp, control) sent
         self.rejected = 0
         self.pub = self.create_publisher(Joy, "control", CONTROL_QOS)
-        self.create_subscription(Odometry, "odom", self.on_odom, STATE_QOS)
+        self.create_subscription(JointState, "state", self.on_state, STATE_QOS)
         self.create_subscription(JointState, "setpoint", self.on_setpoint, CHAIN_QOS)
         # Wall clock: in lockstep, sim time stands still while we wait for a setpoint.
         self.create_timer(0.05, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -95,27 +100,36 @@ class ActorNode(Node):
         if self.pending is not None and self.pending[0] == stamp:
             self._act(*self.pending[:2], sp)
 
-    def on_odom(self, msg: Odometry) -> None:
+    def on_state(self, msg: JointState) -> None:
         stamp = convert.time_to_ns(msg.header.stamp)
+        if self.answered is not None and self.answered[0] == stamp:
+            self.pub.publish(self.answered[1])  # a resent state: the same answer, no new step
+            return
+        try:
+            state = convert.joint_state_to_state(msg)
+        except ValueError as exc:
+            self.get_logger().warn(f"state rejected: {exc}", throttle_duration_sec=1.0)
+            return
         if stamp in self.setpoints or self.latest is None or not self.sync:
-            self._act(stamp, msg, self.setpoints.get(stamp, self.latest))
+            self._act(stamp, state, self.setpoints.get(stamp, self.latest))
         else:
-            self.pending = (stamp, msg, time.monotonic())
+            self.pending = (stamp, state, time.monotonic())
 
     def on_timer(self) -> None:
         if self.pending is not None and time.monotonic() - self.pending[2] > self.timeout_s:
             self.get_logger().warn("no setpoint for this state in time; flying the latest")
             self._act(*self.pending[:2], self.latest)
 
-    def _act(self, stamp: int, msg: Odometry, sp: Setpoint | None) -> None:
+    def _act(self, stamp: int, state: AircraftState, sp: Setpoint | None) -> None:
         self.pending = None
-        state = convert.odom_to_state(msg, self.plane)
         if sp is None:
             if self.hold is None:
                 self.hold = Setpoint(state.heading_rad, state.altitude_m, state.airspeed_mps, 0.5)
             sp = self.hold
         cmd = self.controller.act(state, sp.heading_rad, sp.altitude_m, sp.speed_mps, sp.row)
-        self.pub.publish(convert.command_to_joy(cmd, stamp, sp.fire))
+        joy = convert.command_to_joy(cmd, stamp, sp.fire)
+        self.answered = (stamp, joy)
+        self.pub.publish(joy)
 
 
 def main(args: list[str] | None = None) -> int:

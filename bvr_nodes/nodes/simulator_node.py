@@ -31,7 +31,8 @@ Parameters (read-only, validated at start-up; a bad value exits non-zero naming 
 Modes:
 
 - ``lockstep``: before step 0, wait up to ``startup_timeout_s`` until every AI aircraft's
-  ``<ac>/control`` has a publisher and ``<ac>/odom`` a subscriber. Then publish
+  ``<ac>/control`` has a publisher and ``<ac>/state`` a subscriber (what situation_node and
+  actor_node fly from). Then publish
   the state of step k, and wait until a ``<ac>/control`` whose
   ``header.stamp`` equals that state's stamp has arrived for every live ``ai: true``
   aircraft, then advance. A missing command past ``lockstep_timeout_s`` (wall) is logged,
@@ -302,7 +303,7 @@ class SimulatorNode(Node):
         while waiting and time.monotonic() < deadline:
             # Per aircraft, so that step 0 reaches its own controller (same run every time).
             waiting = [n for n in waiting if self.control_sub[n].get_publisher_count() == 0
-                       or self.odom_pub[n].get_subscription_count() == 0]
+                       or self.state_pub[n].get_subscription_count() == 0]
             if waiting:
                 self._wait(0.02)
         if waiting:

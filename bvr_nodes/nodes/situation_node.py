@@ -1,6 +1,6 @@
 """situation_node: one aircraft's situational awareness (paper section 2.2) as a ROS 2 node.
 
-Pairs the aircraft's own ``odom`` and ``sensors`` of the same step and publishes what
+Pairs the aircraft's own ``state`` and ``sensors`` of the same step and publishes what
 :func:`bvr_nodes.core.situation.assess` makes of them. The node never hears the opponent's
 ground truth: only its own state and its own sensor report.
 
@@ -9,36 +9,30 @@ Topics (relative: ``situation_node --ros-args -r __ns:=/red`` assesses red; QoS 
 
 | topic | type | dir | rate | content |
 | --- | --- | --- | --- | --- |
-| ``odom`` | nav_msgs/Odometry | in | every step (5 Hz sim) | own state: ENU ``map`` pose, FLU twist |
+| ``state`` | sensor_msgs/JointState | in | every step (5 Hz sim) | own AircraftState, every field by name (exact float64) |
 | ``sensors`` | sensor_msgs/JointState | in | every step | own SensorReport by field name (NaN = unknown) |
-| ``situation`` | sensor_msgs/JointState | out | one per (odom, sensors) pair with equal stamps | every :class:`~bvr_nodes.core.situation.Situation` field by name (ΔD, ΔH, φA, φT, VA, VT, S_D, S_H, S_V, S_A, W, S, G, F, L, ...); bools 0/1, unknown NaN; stamped with the pair's stamp, frame ``map`` |
+| ``situation`` | sensor_msgs/JointState | out | one per (state, sensors) pair with equal stamps | every :class:`~bvr_nodes.core.situation.Situation` field by name (ΔD, ΔH, φA, φT, VA, VT, S_D, S_H, S_V, S_A, W, S, G, F, L, ...); bools 0/1, unknown NaN; stamped with the pair's stamp, frame ``map`` |
 
-Parameters (read-only; a wrong type or a value out of range exits 2 naming the parameter)
+No parameters. Why ``state`` and not ``odom``: ``assess`` must see the state the in-process
+runner's pilot sees, bit for bit (``test/test_parity.py``); Odometry would give the MSL altitude
+and airspeed only through a second conversion whose last bits differ (see actor_node).
 
-| name | type | default | range | meaning |
-| --- | --- | --- | --- | --- |
-| ``origin_lat_deg`` | double | 30.0 | [-90, 90] | latitude of the ENU ``map`` origin (scenario origin), for MSL altitude |
-| ``origin_lon_deg`` | double | 120.0 | [-180, 180] | longitude of the ENU ``map`` origin |
-
-Matching: a situation is published as soon as an odom and a sensors message with exactly the
+Matching: a situation is published as soon as a state and a sensors message with exactly the
 same ``header.stamp`` (integer ns) have both arrived, whichever came first. Unmatched messages
 older than ``MAX_PENDING_STEPS`` steps behind the newest are dropped (logged, counted); a
-sensors message that is not a SensorReport (unknown field names, a NaN count) is rejected (logged, counted). No clock is read:
+sensors message that is not a SensorReport (unknown field names, a NaN count), or a state
+message that is not an AircraftState, is rejected (logged, counted). No clock is read:
 the node works the same in lockstep and realtime mode.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 
-from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from bvr_nodes.core import frames
+from bvr_nodes.core.aircraft import AircraftState
 from bvr_nodes.core.config import ConfigError
 from bvr_nodes.core.sensors import SensorReport
 from bvr_nodes.core.situation import Situation, assess
@@ -54,37 +48,25 @@ class SituationNode(Node):
 
     def __init__(self) -> None:
         super().__init__("situation_node")
-        lat0 = self._declare("origin_lat_deg", 30.0,
-                             "latitude of the ENU map origin (deg), for MSL altitude", -90.0, 90.0)
-        lon0 = self._declare("origin_lon_deg", 120.0,
-                             "longitude of the ENU map origin (deg)", -180.0, 180.0)
-        self.plane = frames.LocalTangentPlane(math.radians(lat0), math.radians(lon0))
-        self.odoms: dict[int, Odometry] = {}
+        self.states: dict[int, AircraftState] = {}
         self.reports: dict[int, SensorReport] = {}
         self.newest_ns = -1
         self.dropped = 0
         self.rejected = 0
         self.pub = self.create_publisher(JointState, "situation", CHAIN_QOS)
-        self.create_subscription(Odometry, "odom", self.on_odom, STATE_QOS)
+        self.create_subscription(JointState, "state", self.on_state, STATE_QOS)
         self.create_subscription(JointState, "sensors", self.on_sensors, STATE_QOS)
-        self.get_logger().info(f"assessing {self.get_namespace()}, map origin "
-                               f"{lat0:.6f} N {lon0:.6f} E")
+        self.get_logger().info(f"assessing {self.get_namespace()}")
 
-    def _declare(self, name: str, default: float, description: str, lo: float,
-                 hi: float) -> float:
-        """Declare a read-only double in [lo, hi]; a bad value raises ConfigError naming it."""
-        d = ParameterDescriptor(description=description, read_only=True, floating_point_range=[
-            FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
+    def on_state(self, msg: JointState) -> None:
         try:
-            value = self.declare_parameter(name, default, d).value
-        except ParameterException as exc:
-            raise ConfigError(f"parameter {name}: {exc}") from exc
-        if not lo <= value <= hi:  # rclpy checks ranges only on set, not on declare
-            raise ConfigError(f"parameter {name}: {value} is out of range [{lo}, {hi}]")
-        return value
-
-    def on_odom(self, msg: Odometry) -> None:
-        self._arrived(convert.time_to_ns(msg.header.stamp), self.odoms, msg)
+            state = convert.joint_state_to_state(msg)
+        except ValueError as exc:
+            self.rejected += 1
+            self.get_logger().warn(f"state rejected ({self.rejected}): {exc}",
+                                   throttle_duration_sec=1.0)
+            return
+        self._arrived(convert.time_to_ns(msg.header.stamp), self.states, state)
 
     def on_sensors(self, msg: JointState) -> None:
         try:
@@ -96,27 +78,27 @@ class SituationNode(Node):
             return
         self._arrived(convert.time_to_ns(msg.header.stamp), self.reports, report)
 
-    def _arrived(self, stamp: int, store: dict[int, Odometry] | dict[int, SensorReport],
-                 item: Odometry | SensorReport) -> None:
+    def _arrived(self, stamp: int, store: dict[int, AircraftState] | dict[int, SensorReport],
+                 item: AircraftState | SensorReport) -> None:
         horizon_ns = MAX_PENDING_STEPS * convert.STEP_NS
         if stamp < self.newest_ns - horizon_ns:
             self.get_logger().info("sim time jumped back: a new engagement, clearing buffers")
-            self.odoms.clear()
+            self.states.clear()
             self.reports.clear()
             self.newest_ns = -1
         store[stamp] = item
         self.newest_ns = max(self.newest_ns, stamp)
-        if stamp in self.odoms and stamp in self.reports:
-            self._publish(stamp, self.odoms.pop(stamp), self.reports.pop(stamp))
+        if stamp in self.states and stamp in self.reports:
+            self._publish(stamp, self.states.pop(stamp), self.reports.pop(stamp))
         self._drop_older_than(self.newest_ns - horizon_ns)
 
-    def _publish(self, stamp: int, odom: Odometry, report: SensorReport) -> None:
-        sit = assess(convert.odom_to_state(odom, self.plane), report)
+    def _publish(self, stamp: int, state: AircraftState, report: SensorReport) -> None:
+        sit = assess(state, report)
         self.pub.publish(convert.named_vector_to_joint_state(
             Situation.field_names(), sit.as_floats(), stamp, convert.MAP_FRAME))
 
     def _drop_older_than(self, limit_ns: int) -> None:
-        for store, what in ((self.odoms, "odom"), (self.reports, "sensors")):
+        for store, what in ((self.states, "state"), (self.reports, "sensors")):
             old = [k for k in store if k < limit_ns]
             for k in old:
                 del store[k]

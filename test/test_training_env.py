@@ -91,30 +91,37 @@ def test_crash_is_terminated_with_penalty():
     assert r < 3.0
 
 
-def test_heading_shaping_telescopes_to_potential_difference():
+def test_shaping_telescopes_to_potential_difference():
     """With γ = 1 the shaping terms of an episode sum to Φ(s_T) − Φ(s_0): no free reward."""
-    w = 50.0
+    w_psi, w_h = 50.0, 100.0
     plain = HeadingEnv(EnvConfig(php=False))
-    shaped = HeadingEnv(EnvConfig(php=False, heading_shaping=w, shaping_gamma=1.0))
+    shaped = HeadingEnv(EnvConfig(php=False, heading_shaping=w_psi, altitude_shaping=w_h,
+                                  shaping_gamma=1.0))
     plain.reset(seed=3)
     shaped.reset(seed=3)
-    for env in (plain, shaped):  # 90° right of the start heading
-        env.set_target(env.state.heading_rad + math.pi / 2, env.state.altitude_m,
+    for env in (plain, shaped):  # 90° right of the start heading, 500 m higher
+        env.set_target(env.state.heading_rad + math.pi / 2, env.state.altitude_m + 500.0,
                        env.state.airspeed_mps)
-    phi0 = -w * abs(math.remainder(shaped.target[0] - shaped.state.heading_rad, 2 * math.pi))
+
+    def phi(env):
+        dpsi = abs(math.remainder(env.target[0] - env.state.heading_rad, 2 * math.pi))
+        return -w_psi * dpsi / math.pi - w_h * abs(env.target[1] - env.state.altitude_m) / 1000
+
+    phi0 = phi(shaped)
     extra = 0.0
     action = np.array([0.3, 0.2, 0.0, 0.6], np.float32)
     for _ in range(60):
         _, r_plain, *_ = plain.step(action)
         _, r_shaped, *_ = shaped.step(action)
         extra += r_shaped - r_plain
-    phi_t = -w * abs(math.remainder(shaped.target[0] - shaped.state.heading_rad, 2 * math.pi))
-    assert extra == pytest.approx((phi_t - phi0) / math.pi, abs=1e-6)
-    assert abs(extra) > 1e-3  # the heading changed, so the term did something
+    assert extra == pytest.approx(phi(shaped) - phi0, abs=1e-6)
+    assert abs(extra) > 1e-3  # heading and altitude changed, so the term did something
 
 
 def test_heading_shaping_rejects_bad_values():
     with pytest.raises(ValueError, match="heading_shaping"):
         EnvConfig(heading_shaping=float("nan"))
+    with pytest.raises(ValueError, match="altitude_shaping"):
+        EnvConfig(altitude_shaping=-1.0)
     with pytest.raises(ValueError, match="shaping_gamma"):
         EnvConfig(shaping_gamma=0.0)

@@ -25,12 +25,13 @@ The 13 variables of :mod:`bvr_nodes.core.observation` (its docstring has the tab
 ``R = R_ψ + R_H + R_V + R_φ`` with ``R_ψ = exp(-(Δψ/(π/36))²)``, ``R_H = exp(-(ΔH/15.24 m)²)``,
 ``R_V = exp(-(ΔV/20 m/s)²)``, ``R_φ = ROW · exp(-(φ/0.3 rad)²)``; a crash adds ``-1``.
 
-With ``heading_shaping`` w > 0 (a deviation, see README) each step also earns the
-potential-based term ``F = γ Φ(s') − Φ(s)``, ``Φ = −w |Δψ| / π``, with the target in force
-during the step. The paper's R_ψ is flat beyond ~15° of error, so without F a policy that has
-never turned far sees no gradient towards turning; potential-based shaping leaves the optimal
-policy unchanged (Ng, Harada & Russell 1999). Φ is evaluated at the terminal state too, never
-set to 0, so ending an episode far off heading earns no bonus.
+With shaping weights (a deviation, see README) each step also earns the potential-based term
+``F = γ Φ(s') − Φ(s)``, ``Φ = −w_ψ |Δψ| / π − w_H |ΔH| / 1000 m``, with the target in force
+during the step. The paper's R_ψ and R_H are flat beyond ~15° and ~30 m of error, so without F
+a policy that has never turned far (or has lost a kilometre of altitude) sees no gradient back
+towards the target; potential-based shaping leaves the optimal policy unchanged (Ng, Harada &
+Russell 1999). Φ is evaluated at the terminal state too, never set to 0, so ending an episode
+far off target earns no bonus.
 
 ## Termination (``terminated``) and truncation (``truncated``)
 | condition | kind |
@@ -81,7 +82,8 @@ class EnvConfig:
     | easy_change, hard_change | rad, m, m/s | (heading, altitude, speed) change of a target draw from the current state, at difficulty 0 and 1: a draw is current ± U(0, easy + d (hard − easy)) |
     | difficulty | - | d ∈ [0, 1]; the trainer's curriculum raises it (``set_difficulty``) |
     | min_airspeed_mps | m/s | below this the aircraft has departed controlled flight |
-    | heading_shaping | - | w of the potential-based heading term (0: the paper's reward only) |
+    | heading_shaping | - | w_ψ of the potential-based heading term (0: the paper's reward only) |
+    | altitude_shaping | 1/km | w_H of the potential-based altitude term (0: off) |
     | shaping_gamma | - | γ of that term; the trainer sets it to its own discount |
     """
 
@@ -100,6 +102,7 @@ class EnvConfig:
     difficulty: float = 1.0
     min_airspeed_mps: float = 60.0
     heading_shaping: float = 0.0
+    altitude_shaping: float = 0.0
     shaping_gamma: float = 0.99
     model: str = "f16"
     limits: LimitsConfig = field(default_factory=lambda: LimitsConfig(
@@ -111,8 +114,10 @@ class EnvConfig:
             raise ValueError(f"row_mode must be 'random' or 'fixed', got {self.row_mode!r}")
         if not 0.0 <= self.row_value <= 1.0:
             raise ValueError(f"row_value must lie in [0, 1], got {self.row_value}")
-        if not (math.isfinite(self.heading_shaping) and self.heading_shaping >= 0.0):
-            raise ValueError(f"heading_shaping must be finite and >= 0, got {self.heading_shaping}")
+        for name in ("heading_shaping", "altitude_shaping"):
+            w = getattr(self, name)
+            if not (math.isfinite(w) and w >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {w}")
         if not 0.0 < self.shaping_gamma <= 1.0:
             raise ValueError(f"shaping_gamma must lie in (0, 1], got {self.shaping_gamma}")
 
@@ -126,9 +131,11 @@ VARIANTS: dict[str, EnvConfig] = {
 }
 
 
-def heading_potential(state: AircraftState, heading_rad: float, weight: float) -> float:
-    """Φ = −w |Δψ| / π of the shaping term (module docstring)."""
-    return -weight * abs(heading_error_rad(heading_rad, state.heading_rad)) / math.pi
+def shaping_potential(state: AircraftState, heading_rad: float, altitude_m: float,
+                      heading_weight: float, altitude_weight_per_km: float) -> float:
+    """Φ of the shaping term (module docstring)."""
+    return (-heading_weight * abs(heading_error_rad(heading_rad, state.heading_rad)) / math.pi
+            - altitude_weight_per_km * abs(altitude_m - state.altitude_m) / 1000.0)
 
 
 def step_reward(state: AircraftState, heading_rad: float, altitude_m: float, speed_mps: float,
@@ -201,13 +208,14 @@ class HeadingEnv(gym.Env):
 
     def step(self, action):
         c = self.config
-        phi = heading_potential(self.state, self.target[0], c.heading_shaping)
+        weights = (c.heading_shaping, c.altitude_shaping)
+        phi = shaping_potential(self.state, *self.target[:2], *weights)
         self.state = self.aircraft.step(to_command(action))
         self.steps += 1
         reward = step_reward(self.state, *self.target, self.row)
-        if c.heading_shaping > 0.0:
-            reward += c.shaping_gamma * heading_potential(
-                self.state, self.target[0], c.heading_shaping) - phi
+        if weights != (0.0, 0.0):
+            reward += c.shaping_gamma * shaping_potential(self.state, *self.target[:2],
+                                                          *weights) - phi
         info: dict = {}
         terminated = False
         reason = limit_violation(self.state, c.limits)

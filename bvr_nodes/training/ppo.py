@@ -77,6 +77,8 @@ class Args:
     heading_shaping: float = 0.0
     """weight w of the potential-based heading shaping term (0: the paper's reward only;
     see training.env and the README's deviations)"""
+    altitude_shaping: float = 0.0
+    """weight per km of altitude error of the potential-based altitude shaping term (0: off)"""
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -100,7 +102,7 @@ class Args:
 def env_config(args: Args) -> EnvConfig:
     """The variant's task with the trainer's shaping weight and discount."""
     return dataclasses.replace(VARIANTS[args.variant], heading_shaping=args.heading_shaping,
-                               shaping_gamma=args.gamma)
+                               altitude_shaping=args.altitude_shaping, shaping_gamma=args.gamma)
 
 
 def _make_env(config: EnvConfig):

@@ -118,7 +118,9 @@ def test_pid_actor_reaches_heading_change(ros, tmp_path):
 
 @pytest.mark.skipif(not os.path.isfile(default_actor_path()), reason="no shipped actor")
 def test_shipped_actor_answers_every_state(ros, tmp_path):
-    _, joys, stats = _fly(ros, tmp_path, default_actor_path(), 50, math.radians(30.0))
+    # 250 steps, as the PID test: this process hears the simulator's end event only once its
+    # participant has matched the simulator's, and a 50-step lockstep run can be over first.
+    _, joys, stats = _fly(ros, tmp_path, default_actor_path(), 250, math.radians(30.0))
     assert stats["red/timeouts"] == 0, stats
     for j in joys:
         assert len(j.axes) == 4 and all(math.isfinite(a) for a in j.axes)

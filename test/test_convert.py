@@ -199,3 +199,54 @@ def test_pre_serialised_messages_decode_to_the_converted_ones(world: World) -> N
         expected = convert.sensor_report_to_joint_state(report, ns)
         assert list(js.name) == list(expected.name) and js.header == expected.header
         assert all(_same(a, b) for a, b in zip(js.position, expected.position))
+
+
+def test_joint_state_fast_decode_equals_deserialize(world: World) -> None:
+    """The raw-subscription fast path (nodes' ``raw=True``) reads exactly what rclpy would."""
+    from rclpy.serialization import serialize_message
+
+    state = world.states["red"]
+    dec = convert.JointStateDecoder(convert.STATE_FIELDS)
+    raw = convert.encode_state(convert.state_encoder(), state, 7 * convert.STEP_NS + 3)
+    stamp, values = dec.decode(raw)
+    assert stamp == 7 * convert.STEP_NS + 3
+    assert AircraftState(*values) == convert.joint_state_to_state(
+        deserialize_message(raw, JointState))
+    # Python-serialised messages (garbage in the CDR padding), NaN, velocity present.
+    names = ("a", "bb", "ccc", "dddd", "eeeee")
+    msg = convert.named_vector_to_joint_state(names, [math.nan, -0.0, 1e300, -1.5, 2.0], 5, "x")
+    msg.velocity = [1.0]
+    stamp, frame, got_names, got = convert.parse_joint_state(serialize_message(msg))
+    assert (stamp, frame, got_names) == (5, b"x", tuple(n.encode() for n in names))
+    assert math.isnan(got[0]) and math.copysign(1.0, got[1]) < 0 and got[2:] == (1e300, -1.5, 2.0)
+    # Other names, fewer names, garbage: no fast path (the node deserialises and names why).
+    assert convert.JointStateDecoder(names[:4]).decode(serialize_message(msg)) is None
+    assert dec.decode(serialize_message(msg)) is None
+    assert dec.decode(b"\x00\x01\x00\x00\x01") is None
+
+
+def test_pre_serialised_joy_decodes_to_command_to_joy() -> None:
+    enc = convert.joy_encoder()
+    for cmd, fire in ((Command(0.1, -0.7, 0.33, 0.9), True), (Command(-1.0, 1.0, 0.0, 0.0), False)):
+        got = deserialize_message(convert.encode_joy(enc, cmd, 12 * convert.STEP_NS, fire), Joy)
+        want = convert.command_to_joy(cmd, 12 * convert.STEP_NS, fire)
+        assert list(got.axes) == list(want.axes) and list(got.buttons) == list(want.buttons)
+        assert got.header == want.header
+
+
+def test_parse_joy_equals_deserialize() -> None:
+    """The simulator's raw take of ``<ac>/control``: the same stamp, axes and buttons."""
+    from rclpy.serialization import serialize_message
+
+    for frame, axes, buttons in (("", [0.1, -0.7, 0.33, 0.9], [1]), ("abc", [math.nan], []),
+                                 ("ab", [], [0, 3]), ("", [math.inf, 2.5, -1.0, 0.0, 7.0], [])):
+        msg = convert.command_to_joy(Command(), 31 * convert.STEP_NS)
+        msg.header.frame_id, msg.axes, msg.buttons = frame, axes, buttons
+        raw = serialize_message(msg)
+        stamp, got_axes, got_buttons = convert.parse_joy(raw)
+        back = deserialize_message(raw, Joy)
+        assert stamp == 31 * convert.STEP_NS
+        assert [repr(a) for a in got_axes] == [repr(a) for a in back.axes]
+        assert list(got_buttons) == list(back.buttons)
+    with pytest.raises(ValueError):
+        convert.parse_joy(b"\x00\x01\x00\x00\x01")

@@ -16,6 +16,7 @@ Command convention (the paper's, section 3.3.2) — converted to JSBSim's once, 
 from __future__ import annotations
 
 import math
+import operator
 import os
 import struct
 from dataclasses import dataclass, fields
@@ -141,8 +142,11 @@ class AircraftState:
     alpha_rad: float
 
     def is_finite(self) -> bool:
-        return all(math.isfinite(getattr(self, f.name)) for f in fields(self))
+        return all(map(math.isfinite, _state_values(self)))
 
+
+#: Every AircraftState field value, in declaration order (one C call, no ``fields()`` walk).
+_state_values = operator.attrgetter(*(f.name for f in fields(AircraftState)))
 
 # (property, scale to SI) in the order the state needs them.
 _READ = (

@@ -77,7 +77,8 @@ def spin_node(factory, name: str, args: list[str] | None = None,
     """The ``main()`` of a node executable: init, build, spin, clean shutdown.
 
     A start-up error of a type in ``startup_errors`` (a bad parameter, a corrupt model) prints
-    one line ``<name>: <message>`` to stderr and returns 2; Ctrl-C / SIGTERM return 0.
+    one line ``<name>: <message>`` to stderr and returns 2; Ctrl-C / SIGTERM return 0. The node
+    spins in :func:`make_executor`'s executor.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -89,11 +90,40 @@ def spin_node(factory, name: str, args: list[str] | None = None,
         print(f"{name}: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    executor = make_executor(node.context)
     try:
-        rclpy.spin(node)
+        executor.add_node(node)
+        # spin_once in a loop, not spin(): this rclpy's EventsExecutor.spin() never hands a
+        # message from another process to its callbacks (and ignores SIGINT).
+        while node.context.ok():
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+#: Wall seconds one ``spin_once`` of :func:`spin_node` waits at most (then checks the context).
+SPIN_TIMEOUT_S = 0.5
+#: ``BVR_EXECUTOR``: ``events`` (default) or ``single`` (rclpy's SingleThreadedExecutor).
+EXECUTOR_ENV = "BVR_EXECUTOR"
+
+
+def make_executor(context=None):
+    """The executor a node spins in: rclpy's EventsExecutor (C++; a callback costs far less
+    than with the SingleThreadedExecutor, which rebuilds its wait set in Python for each one:
+    about half of a lockstep graph's CPU per step), or the SingleThreadedExecutor with
+    ``BVR_EXECUTOR=single`` or where rclpy has no EventsExecutor (before Jazzy's 7.1.4)."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    if os.environ.get(EXECUTOR_ENV, "events") != "single":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            pass
+        else:
+            return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)

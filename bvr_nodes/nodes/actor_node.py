@@ -42,6 +42,7 @@ import torch
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState, Joy
 
 from bvr_nodes.core.aircraft import AircraftState
@@ -73,26 +74,35 @@ class ActorNode(Node):
         self.latest: Setpoint | None = None
         self.hold: Setpoint | None = None
         self.pending: tuple[int, AircraftState, float] | None = None
-        self.answered: tuple[int, Joy] | None = None  # the last (stamp, control) sent
+        self.answered: tuple[int, bytes] | None = None  # the last (stamp, control) sent
         self.rejected = 0
         self.pub = self.create_publisher(Joy, "control", CONTROL_QOS)
-        self.create_subscription(JointState, "state", self.on_state, STATE_QOS)
-        self.create_subscription(JointState, "setpoint", self.on_setpoint, CHAIN_QOS)
+        # Raw bytes in, pre-serialised bytes out (see situation_node).
+        self._state_dec = convert.JointStateDecoder(convert.STATE_FIELDS)
+        self._setpoint_dec = convert.JointStateDecoder(Setpoint.field_names())
+        self._joy_enc = convert.joy_encoder()
+        self.create_subscription(JointState, "state", self.on_state, STATE_QOS, raw=True)
+        self.create_subscription(JointState, "setpoint", self.on_setpoint, CHAIN_QOS, raw=True)
         # Wall clock: in lockstep, sim time stands still while we wait for a setpoint.
         self.create_timer(0.05, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"flying {self.get_namespace()} with {p}")
 
-    def on_setpoint(self, msg: JointState) -> None:
+    def on_setpoint(self, data: bytes) -> None:
+        fast = self._setpoint_dec.decode(data)
         try:
-            sp = Setpoint.from_floats(msg.name, msg.position)
-            bad = [n for n, v in zip(msg.name, msg.position) if not math.isfinite(v)]
+            if fast is not None:
+                stamp, names, values = fast[0], self._setpoint_dec.fields, fast[1]
+            else:
+                msg = deserialize_message(data, JointState)
+                stamp, names, values = convert.time_to_ns(msg.header.stamp), msg.name, msg.position
+            sp = Setpoint.from_floats(names, values)
+            bad = [n for n, v in zip(names, values) if not math.isfinite(v)]
             if bad:
                 raise ValueError(f"non-finite {bad}")
         except ValueError as exc:
             self.rejected += 1
             self.get_logger().warn(f"setpoint rejected ({self.rejected}): {exc}")
             return
-        stamp = convert.time_to_ns(msg.header.stamp)
         self.latest = sp
         self.setpoints[stamp] = sp
         for old in [k for k in self.setpoints if k < stamp - 50 * convert.STEP_NS]:
@@ -100,16 +110,21 @@ class ActorNode(Node):
         if self.pending is not None and self.pending[0] == stamp:
             self._act(*self.pending[:2], sp)
 
-    def on_state(self, msg: JointState) -> None:
-        stamp = convert.time_to_ns(msg.header.stamp)
+    def on_state(self, data: bytes) -> None:
+        fast = self._state_dec.decode(data)
+        msg = None if fast is not None else deserialize_message(data, JointState)
+        stamp = fast[0] if fast is not None else convert.time_to_ns(msg.header.stamp)
         if self.answered is not None and self.answered[0] == stamp:
             self.pub.publish(self.answered[1])  # a resent state: the same answer, no new step
             return
-        try:
-            state = convert.joint_state_to_state(msg)
-        except ValueError as exc:
-            self.get_logger().warn(f"state rejected: {exc}", throttle_duration_sec=1.0)
-            return
+        if fast is not None:  # the simulator's layout: every field, in order
+            state = AircraftState(*fast[1])
+        else:
+            try:
+                state = convert.joint_state_to_state(msg)
+            except ValueError as exc:
+                self.get_logger().warn(f"state rejected: {exc}", throttle_duration_sec=1.0)
+                return
         if stamp in self.setpoints or self.latest is None or not self.sync:
             self._act(stamp, state, self.setpoints.get(stamp, self.latest))
         else:
@@ -127,7 +142,7 @@ class ActorNode(Node):
                 self.hold = Setpoint(state.heading_rad, state.altitude_m, state.airspeed_mps, 0.5)
             sp = self.hold
         cmd = self.controller.act(state, sp.heading_rad, sp.altitude_m, sp.speed_mps, sp.row)
-        joy = convert.command_to_joy(cmd, stamp, sp.fire)
+        joy = convert.encode_joy(self._joy_enc, cmd, stamp, sp.fire)
         self.answered = (stamp, joy)
         self.pub.publish(joy)
 

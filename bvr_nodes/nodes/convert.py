@@ -52,6 +52,8 @@ JOY_AXES = ("aileron", "elevator", "rudder", "throttle")
 FIRE_BUTTON = 0
 
 _STATE_FIELDS = tuple(f.name for f in fields(AircraftState))
+#: ``name[]`` of ``<ac>/state``: every AircraftState field, in declaration order.
+STATE_FIELDS = _STATE_FIELDS
 _SENSOR_FIELDS = SensorReport.field_names()
 
 
@@ -345,15 +347,16 @@ class PreSerialized:
     are found once in the serialised bytes, so no CDR layout is hard-coded here.
     """
 
-    def __init__(self, template, sentinel_blocks: Sequence[Sequence[float]]) -> None:
+    def __init__(self, template, sentinel_blocks: Sequence[Sequence[float]],
+                 formats: Sequence[str] | None = None) -> None:
         template.header.stamp.sec, template.header.stamp.nanosec = _SENTINEL_SEC, _SENTINEL_NSEC
         buf = bytearray(serialize_message(template))
         if buf[:2] != b"\x00\x01":  # CDR little-endian encapsulation
             raise ValueError(f"unexpected CDR encapsulation {bytes(buf[:4])!r}")
         self._stamp_at = _find_once(buf, _STAMP.pack(_SENTINEL_SEC, _SENTINEL_NSEC))
         self._blocks = []
-        for block in sentinel_blocks:
-            packer = struct.Struct(f"<{len(block)}d")
+        for i, block in enumerate(sentinel_blocks):
+            packer = struct.Struct(f"<{len(block)}{formats[i] if formats else 'd'}")
             self._blocks.append((_find_once(buf, packer.pack(*block)), packer))
         self._buf = buf
 
@@ -364,6 +367,7 @@ class PreSerialized:
         for (at, packer), values in zip(self._blocks, blocks, strict=True):
             packer.pack_into(buf, at, *values)
         return bytes(buf)
+
 
 
 def odom_encoder(aircraft: str) -> PreSerialized:
@@ -411,3 +415,101 @@ def sensors_encoder() -> PreSerialized:
 def encode_sensors(encoder: PreSerialized, report: SensorReport, stamp_ns: int) -> bytes:
     """CDR bytes equal to ``serialize_message(sensor_report_to_joint_state(report, stamp_ns))``."""
     return encoder.encode(stamp_ns, [float(getattr(report, n)) for n in _SENSOR_FIELDS])
+
+
+def joy_encoder(frame_id: str = "") -> PreSerialized:
+    """A :class:`PreSerialized` ``<ac>/control`` (4 float32 axes, 1 int32 button); use with
+    :func:`encode_joy`."""
+    msg = Joy()
+    msg.header.frame_id = frame_id
+    axes = [1.0e30 * (1.0 + i / 64.0) for i in range(len(JOY_AXES))]  # exact in float32
+    msg.axes = axes
+    msg.buttons = [0x7B5E_11A5]
+    return PreSerialized(msg, [axes, [0x7B5E_11A5]], formats=("f", "i"))
+
+
+def encode_joy(encoder: PreSerialized, command: Command, stamp_ns: int,
+               fire: bool = False) -> bytes:
+    """CDR bytes equal to ``serialize_message(command_to_joy(command, stamp_ns, fire))``."""
+    return encoder.encode(stamp_ns, [float(a) for a in command.as_tuple()], [1 if fire else 0])
+
+
+_U32 = struct.Struct("<I")
+
+
+def parse_joint_state(data: bytes) -> tuple[int, bytes, tuple[bytes, ...], tuple[float, ...]]:
+    """CDR bytes of a ``sensor_msgs/JointState`` -> ``(stamp_ns, frame_id, names, position)``
+    (``frame_id`` and names as UTF-8 bytes; velocity and effort are not read).
+
+    A plain CDR walk (little-endian, the encapsulation rclpy publishes): ~5x cheaper than
+    ``deserialize_message`` and the Python message; the floats are the same bits. Padding
+    bytes are skipped, never compared (Fast CDR leaves them uninitialised). Raises
+    ``ValueError`` on another encapsulation or truncated data.
+    """
+    if data[:2] != b"\x00\x01":
+        raise ValueError(f"not little-endian CDR: {bytes(data[:4])!r}")
+    try:
+        sec, nsec = _STAMP.unpack_from(data, 4)
+        n = _U32.unpack_from(data, 12)[0]
+        frame = data[16:15 + n]
+        o = 16 + n
+        o += -(o - 4) % 4
+        count = _U32.unpack_from(data, o)[0]
+        o += 4
+        names = []
+        for _ in range(count):
+            o += -(o - 4) % 4
+            n = _U32.unpack_from(data, o)[0]
+            names.append(data[o + 4:o + 3 + n])
+            o += 4 + n
+        o += -(o - 4) % 4
+        count = _U32.unpack_from(data, o)[0]
+        o += 4
+        if count:
+            o += -(o - 4) % 8
+        values = struct.unpack_from(f"<{count}d", data, o)
+    except struct.error as exc:
+        raise ValueError(f"truncated JointState: {exc}") from None
+    return sec * NS_PER_S + nsec, frame, tuple(names), values
+
+
+class JointStateDecoder:
+    """Fast path for a raw ``sensor_msgs/JointState`` subscription whose ``name[]`` is known.
+
+    :meth:`decode` returns ``(stamp_ns, position)`` when the message's names are exactly
+    ``names`` (in order), else ``None``: the caller then deserialises the bytes and takes its
+    general path (which names what is wrong).
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self.fields = tuple(names)
+        self.names = tuple(n.encode() for n in names)
+
+    def decode(self, data: bytes) -> tuple[int, tuple[float, ...]] | None:
+        try:
+            stamp_ns, _frame, names, values = parse_joint_state(data)
+        except ValueError:
+            return None
+        if names != self.names or len(values) != len(names):
+            return None
+        return stamp_ns, values
+
+
+def parse_joy(data: bytes) -> tuple[int, tuple[float, ...], tuple[int, ...]]:
+    """CDR bytes of a ``sensor_msgs/Joy`` -> ``(stamp_ns, axes, buttons)``, the values
+    ``deserialize_message`` would give (float32 axes as Python floats). Raises ``ValueError``
+    on another encapsulation or truncated data."""
+    if data[:2] != b"\x00\x01":
+        raise ValueError(f"not little-endian CDR: {bytes(data[:4])!r}")
+    try:
+        sec, nsec = _STAMP.unpack_from(data, 4)
+        o = 16 + _U32.unpack_from(data, 12)[0]
+        o += -(o - 4) % 4
+        n = _U32.unpack_from(data, o)[0]
+        axes = struct.unpack_from(f"<{n}f", data, o + 4)
+        o += 4 + 4 * n
+        n = _U32.unpack_from(data, o)[0]
+        buttons = struct.unpack_from(f"<{n}i", data, o + 4)
+    except struct.error as exc:
+        raise ValueError(f"truncated Joy: {exc}") from None
+    return sec * NS_PER_S + nsec, axes, buttons

@@ -71,6 +71,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerGuardCondition
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, Joy
@@ -205,13 +206,25 @@ class SimulatorNode(Node):
 
     def _on_control(self, name: str, msg: Joy) -> None:
         """Validate and hold one aircraft's command (see module docstring for the rules)."""
+        self._command(name, convert.time_to_ns(msg.header.stamp), msg.axes, msg.buttons)
+
+    def _on_raw_control(self, name: str, data: bytes) -> None:
+        """:meth:`_on_control` of the CDR bytes (the step loop takes them raw: cheaper)."""
+        try:
+            stamp_ns, axes, buttons = convert.parse_joy(data)
+        except ValueError:
+            self._on_control(name, deserialize_message(data, Joy))
+            return
+        self._command(name, stamp_ns, axes, buttons)
+
+    def _command(self, name: str, stamp_ns: int, axes, buttons) -> None:
         if self.scenario.mode == "lockstep" and self.ai[name]:
-            if convert.time_to_ns(msg.header.stamp) != self.current_ns:
+            if stamp_ns != self.current_ns:
                 self.counts[f"{name}/stale"] += 1
                 return
             self.answered.add(name)
         try:
-            command, clamped = convert.joy_to_command(msg)
+            command, clamped = Command.from_axes(axes)
         except ValueError as exc:
             self.counts[f"{name}/rejected"] += 1
             self._warn(f"{name}/control rejected, holding the previous command: {exc}")
@@ -219,7 +232,7 @@ class SimulatorNode(Node):
         if clamped:
             self.counts[f"{name}/clamped"] += 1
         self.commands[name] = command
-        self.fire[name] = convert.joy_fire(msg)
+        self.fire[name] = len(buttons) > convert.FIRE_BUTTON and buttons[convert.FIRE_BUTTON] != 0
         self.last_command_wall[name] = time.monotonic()
 
     def _wait(self, timeout_s: float) -> None:
@@ -236,8 +249,8 @@ class SimulatorNode(Node):
         if not self.context.ok() or ws.get_ready_entities("guard_condition"):
             raise KeyboardInterrupt
         for name, sub in self.control_sub.items():
-            while (taken := sub.handle.take_message(Joy, False)) is not None:
-                self._on_control(name, taken[0])
+            while (taken := sub.handle.take_message(Joy, True)) is not None:
+                self._on_raw_control(name, taken[0])
         now = time.monotonic()
         if now >= self._next_service:  # Parameter services and anything else of the node.
             self._next_service = now + SERVICE_PERIOD_S

@@ -30,6 +30,7 @@ from __future__ import annotations
 import sys
 
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from bvr_nodes.core.aircraft import AircraftState
@@ -54,11 +55,22 @@ class SituationNode(Node):
         self.dropped = 0
         self.rejected = 0
         self.pub = self.create_publisher(JointState, "situation", CHAIN_QOS)
-        self.create_subscription(JointState, "state", self.on_state, STATE_QOS)
-        self.create_subscription(JointState, "sensors", self.on_sensors, STATE_QOS)
+        # Raw bytes in, pre-serialised bytes out: rclpy's message conversion would be most
+        # of this node's work per step (convert.JointStateDecoder, convert.PreSerialized).
+        self._state_dec = convert.JointStateDecoder(convert.STATE_FIELDS)
+        self._sensors_dec = convert.JointStateDecoder(SensorReport.field_names())
+        self._situation_enc = convert.joint_state_encoder(Situation.field_names(),
+                                                          convert.MAP_FRAME)
+        self.create_subscription(JointState, "state", self.on_state, STATE_QOS, raw=True)
+        self.create_subscription(JointState, "sensors", self.on_sensors, STATE_QOS, raw=True)
         self.get_logger().info(f"assessing {self.get_namespace()}")
 
-    def on_state(self, msg: JointState) -> None:
+    def on_state(self, data: bytes) -> None:
+        fast = self._state_dec.decode(data)
+        if fast is not None:  # the simulator's layout: every field, in order
+            self._arrived(fast[0], self.states, AircraftState(*fast[1]))
+            return
+        msg = deserialize_message(data, JointState)
         try:
             state = convert.joint_state_to_state(msg)
         except ValueError as exc:
@@ -68,15 +80,22 @@ class SituationNode(Node):
             return
         self._arrived(convert.time_to_ns(msg.header.stamp), self.states, state)
 
-    def on_sensors(self, msg: JointState) -> None:
+    def on_sensors(self, data: bytes) -> None:
+        fast = self._sensors_dec.decode(data)
         try:
-            report = convert.joint_state_to_sensor_report(msg)
+            if fast is not None:
+                stamp, report = fast[0], SensorReport.from_floats(self._sensors_dec.fields,
+                                                                 fast[1])
+            else:
+                msg = deserialize_message(data, JointState)
+                stamp = convert.time_to_ns(msg.header.stamp)
+                report = convert.joint_state_to_sensor_report(msg)
         except ValueError as exc:
             self.rejected += 1
             self.get_logger().warn(f"sensors rejected ({self.rejected}): {exc}",
                                    throttle_duration_sec=1.0)
             return
-        self._arrived(convert.time_to_ns(msg.header.stamp), self.reports, report)
+        self._arrived(stamp, self.reports, report)
 
     def _arrived(self, stamp: int, store: dict[int, AircraftState] | dict[int, SensorReport],
                  item: AircraftState | SensorReport) -> None:
@@ -94,8 +113,7 @@ class SituationNode(Node):
 
     def _publish(self, stamp: int, state: AircraftState, report: SensorReport) -> None:
         sit = assess(state, report)
-        self.pub.publish(convert.named_vector_to_joint_state(
-            Situation.field_names(), sit.as_floats(), stamp, convert.MAP_FRAME))
+        self.pub.publish(self._situation_enc.encode(stamp, sit.as_floats()))
 
     def _drop_older_than(self, limit_ns: int) -> None:
         for store, what in ((self.states, "state"), (self.reports, "sensors")):

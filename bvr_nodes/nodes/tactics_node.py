@@ -46,6 +46,7 @@ import yaml
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from bvr_nodes.core.config import ConfigError, to_dict
@@ -99,7 +100,12 @@ class TacticsNode(Node):
         self.rejected = 0
         self.setpoint_pub = self.create_publisher(JointState, "setpoint", CHAIN_QOS)
         self.tactic_pub = self.create_publisher(JointState, "tactic", CHAIN_QOS)
-        self.create_subscription(JointState, "situation", self.on_situation, CHAIN_QOS)
+        # Raw bytes in, pre-serialised bytes out (see situation_node).
+        self._situation_dec = convert.JointStateDecoder(Situation.field_names())
+        self._setpoint_enc = convert.joint_state_encoder(Setpoint.field_names())
+        self._tactic_enc = convert.joint_state_encoder(MANEUVER_NAMES)
+        self.create_subscription(JointState, "situation", self.on_situation, CHAIN_QOS,
+                                 raw=True)
         if selector is not None:
             meta = {k: selector.metadata[k] for k in METADATA_LOGGED if k in selector.metadata}
             source = f"network {network} {json.dumps(meta)}"
@@ -124,23 +130,27 @@ class TacticsNode(Node):
             raise ConfigError(f"parameter {name}: {value} is out of range [{lo}, {hi}]")
         return value
 
-    def on_situation(self, msg: JointState) -> None:
+    def on_situation(self, data: bytes) -> None:
+        fast = self._situation_dec.decode(data)
         try:
-            sit = Situation.from_floats(msg.name, msg.position)
+            if fast is not None:
+                stamp, sit = fast[0], Situation.from_floats(self._situation_dec.fields, fast[1])
+            else:
+                msg = deserialize_message(data, JointState)
+                stamp = convert.time_to_ns(msg.header.stamp)
+                sit = Situation.from_floats(msg.name, msg.position)
         except ValueError as exc:
             self.rejected += 1
             self.get_logger().warn(f"situation rejected ({self.rejected}): {exc}",
                                    throttle_duration_sec=1.0)
             return
-        stamp = convert.time_to_ns(msg.header.stamp)
         d = self.tactician.decide(sit, stamp)
         if d.changed:
             self.get_logger().info(f"t={stamp / convert.NS_PER_S:.1f} s: {d.why} → {d.maneuver} "
                                    f"(P={d.posterior[d.maneuver]:.2f})")
-        self.setpoint_pub.publish(convert.named_vector_to_joint_state(
-            Setpoint.field_names(), d.setpoint.as_floats(), stamp))
-        self.tactic_pub.publish(convert.named_vector_to_joint_state(
-            MANEUVER_NAMES, [d.posterior[m] for m in MANEUVER_NAMES], stamp))
+        self.setpoint_pub.publish(self._setpoint_enc.encode(stamp, d.setpoint.as_floats()))
+        self.tactic_pub.publish(self._tactic_enc.encode(
+            stamp, [float(d.posterior[m]) for m in MANEUVER_NAMES]))
 
 
 def _load_network(path: str) -> TacticTables:

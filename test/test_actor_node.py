@@ -89,8 +89,10 @@ def _fly(ros, tmp_path, model, steps, target_heading_rad):
                 if time.monotonic() - matched_at > 1.5:
                     break
         assert matched_at is not None, "actor_node never subscribed to /red/setpoint"
+        # event_subscribers: the run is over in well under a second; without the gate it can
+        # end (and exit) before this node has matched its transient-local events publisher.
         procs.append(_start([f"{BIN}/simulator_node", "--ros-args", "-p",
-                             f"scenario:={scenario}"]))
+                             f"scenario:={scenario}", "-p", "event_subscribers:=1"]))
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and procs[1].poll() is None:
             rclpy.spin_once(ros, timeout_sec=0.05)

@@ -226,7 +226,9 @@ def test_missing_key_and_bad_parameter_exit_non_zero_naming_them(tmp_path, start
     path.write_text(yaml.safe_dump(data))
     missing = start_node("simulator_node", "-p", f"scenario:={path}")
     bad_mode = start_node("simulator_node", "-p", "mode:=fast")
-    for proc, key in ((missing, "aircraft[1].speed_mps"), (bad_mode, "parameter mode")):
+    bad_count = start_node("simulator_node", "-p", "event_subscribers:=-1")
+    for proc, key in ((missing, "aircraft[1].speed_mps"), (bad_mode, "parameter mode"),
+                      (bad_count, "parameter event_subscribers")):
         assert proc.wait(60.0) != 0
         err = proc.stderr()
         assert key in err and "Traceback" not in err, err

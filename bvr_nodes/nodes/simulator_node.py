@@ -27,6 +27,7 @@ Parameters (read-only, validated at start-up; a bad value exits non-zero naming 
 | ``scenario`` | string | ``""`` | scenario YAML; empty = the package's ``config/scenario_default.yaml`` |
 | ``mode`` | string | ``""`` | ``lockstep`` / ``realtime`` override; empty = the scenario's ``mode`` |
 | ``startup_timeout_s`` | double [0, 600] | 10.0 | lockstep: wall time to wait for every AI aircraft's controller before step 0 |
+| ``event_subscribers`` | int ≥ 0 | 0 | lockstep: also wait (same timeout) until ``/engagement/events`` has this many subscribers, so that a short run cannot end before its observer has matched |
 
 Modes:
 
@@ -108,6 +109,12 @@ class SimulatorNode(Node):
         self.startup_timeout_s = self._declare(
             "startup_timeout_s", 10.0,
             "lockstep: wall seconds to wait for the AI controllers before step 0", 0.0, 600.0)
+        self.event_subscribers = self._declare(
+            "event_subscribers", 0,
+            "lockstep: subscribers of /engagement/events to wait for before step 0")
+        if not isinstance(self.event_subscribers, int) or self.event_subscribers < 0:
+            raise ConfigError(f"parameter event_subscribers: must be an integer >= 0, got "
+                              f"{self.event_subscribers!r}")
         if mode not in ("",) + MODES:
             raise ConfigError(f"parameter mode: {mode!r} is not one of {MODES}")
         if not scenario_path:
@@ -322,6 +329,12 @@ class SimulatorNode(Node):
         if waiting:
             self.get_logger().warn(f"no controller for {waiting} after {self.startup_timeout_s}"
                                    " s; starting anyway (their last command is held)")
+        while (self.events_pub.get_subscription_count() < self.event_subscribers
+               and time.monotonic() < deadline):
+            self._wait(0.02)
+        if self.events_pub.get_subscription_count() < self.event_subscribers:
+            self.get_logger().warn(f"fewer than {self.event_subscribers} event subscribers after "
+                                   f"{self.startup_timeout_s} s; starting anyway")
 
     def _await_commands(self) -> None:
         """Lockstep: wait for this step's command of every live AI aircraft, or time out."""

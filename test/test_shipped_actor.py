@@ -3,11 +3,10 @@
 The subset is 10 of the 200 evaluation cases (every 20th: heading changes spread over ±180°),
 each flown for one 250-step PHP window.
 
-- No crash on the subset (must hold now).
-- Target (issue 4): at least 7 of 10 heading targets reached (|Δψ| ≤ 10° at the end of the
-  window). The shipped actor is a partially trained checkpoint that does not reach it yet
-  (README, "Trained actors"); the test is a strict expected failure, so it turns red the day
-  a retrained actor passes and the marker must come off.
+- No crash on the subset.
+- At least 7 of 10 heading targets reached (|Δψ| ≤ 10° at the end of the window); the shipped
+  actor reaches all 200 of the full set (README, "Trained actors"), so 7 leaves room for a
+  retrained actor that is good but not perfect while still failing one that does not turn.
 """
 
 import os
@@ -33,6 +32,5 @@ def test_php_row_flies_the_subset_without_crash(subset_result):
     assert subset_result["crash_rate"] == 0.0, subset_result
 
 
-@pytest.mark.xfail(strict=True, reason="shipped PHP-ROW checkpoint is not trained to target yet")
 def test_php_row_reaches_headings(subset_result):
     assert subset_result["success_rate"] >= MIN_SUCCESS, subset_result

@@ -58,6 +58,7 @@ Flags:
 | ``--blue`` | ``expert`` | blue seat (table above) |
 | ``--rounds`` | 1 | seeded rounds, with a progress bar and a Table 5-style summary |
 | ``--no-record`` | off | no recorder, no bag |
+| ``--random-geometry`` | off | each round starts in a geometry drawn from its seed (:mod:`bvr_nodes.core.geometry`, the expert dataset's ranges) |
 | ``--domain-id`` | probed | ``ROS_DOMAIN_ID`` of the graph |
 | ``--startup-timeout`` | 120 | wall s for the graph to reach step 0 |
 
@@ -97,10 +98,12 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+import numpy as np
 import yaml
 
 from bvr_nodes.core.config import ConfigError, from_dict, load_scenario
 from bvr_nodes.core.engagement import DESTROYED, OPERATOR_ERROR, OUT_OF_AREA
+from bvr_nodes.core.geometry import GeometryConfig, random_aircraft
 from bvr_nodes.core.tactic_tables import runtime_path
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.nodes import executable, share_path
@@ -171,6 +174,7 @@ class EngageOptions:
     | record | run the recorder |
     | domain_id | ``ROS_DOMAIN_ID`` (``None``: probe a free one) |
     | startup_timeout_s | wall s for the graph to reach step 0 |
+    | random_geometry | draw the start geometry from the round's seed (:mod:`bvr_nodes.core.geometry`) instead of the scenario's |
     """
 
     scenario: Path
@@ -183,6 +187,7 @@ class EngageOptions:
     record: bool = True
     domain_id: int | None = None
     startup_timeout_s: float = 120.0
+    random_geometry: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -222,21 +227,40 @@ def seats_of(scenario: dict[str, Any], blue: str) -> dict[str, str]:
 
 
 def round_scenario(base: dict[str, Any], seats: dict[str, str], seed: int | None,
-                   max_time_s: float | None) -> dict[str, Any]:
+                   max_time_s: float | None, random_geometry: bool = False) -> dict[str, Any]:
     """The scenario the simulator gets: seed and time limit applied; a human seat makes its
-    aircraft ``ai: false`` and the run ``realtime`` at ×1. Validated (``ConfigError``)."""
+    aircraft ``ai: false`` and the run ``realtime`` at ×1. With ``random_geometry`` the
+    aircraft start where :func:`~bvr_nodes.core.geometry.random_aircraft` draws them from
+    ``seed`` (the circular area resized to hold them). Validated (``ConfigError``)."""
+    from bvr_nodes.core.config import Scenario
+
     data = json.loads(json.dumps(base))  # a deep copy of plain YAML data
     if seed is not None:
         data["seed"] = int(seed)
     if max_time_s is not None:
         data["max_time_s"] = float(max_time_s)
+    if random_geometry:
+        if seed is None:
+            raise ConfigError("--random-geometry needs a seed (--seed or the scenario's)")
+        drawn_from = from_dict(Scenario, data)
+        names = [a.name for a in drawn_from.aircraft]
+        if sorted(names) != ["blue", "red"]:
+            raise ConfigError(f"--random-geometry: needs aircraft red and blue, got {names}")
+        aircraft, drawn = random_aircraft(drawn_from, np.random.default_rng(int(seed)),
+                                          GeometryConfig())
+        placed = {a.name: a for a in aircraft}
+        for a in data["aircraft"]:
+            p = placed[a["name"]]
+            a.update(lat_deg=p.lat_deg, lon_deg=p.lon_deg, altitude_m=p.altitude_m,
+                     heading_deg=p.heading_deg, speed_mps=p.speed_mps)
+        rules = data.setdefault("rules", {})
+        if rules.get("area_shape", drawn_from.rules.area_shape) == "circle":
+            rules["area_radius_m"] = round(drawn["area_radius_m"], 1)
     human = [n for n, s in seats.items() if s == "human"]
     for a in data["aircraft"]:
         a["ai"] = a["name"] not in human
     if human:
         data["mode"], data["realtime_factor"] = "realtime", 1.0
-    from bvr_nodes.core.config import Scenario
-
     from_dict(Scenario, data)  # raises ConfigError naming the key
     return data
 
@@ -712,7 +736,8 @@ class Round:
         load_scenario(self.opts.scenario)  # validates, naming the key
         seats = seats_of(base, self.opts.blue)
         check_artifacts(seats, self.opts)
-        scenario = round_scenario(base, seats, self.opts.seed, self.opts.max_time_s)
+        scenario = round_scenario(base, seats, self.opts.seed, self.opts.max_time_s,
+                                  self.opts.random_geometry)
         nodes = graph_nodes(seats, self.opts.record)
         try:
             config_dir: Path | None = share_path("config")
@@ -1103,6 +1128,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--blue", choices=SEATS, default="expert", help="blue seat (default expert)")
     p.add_argument("--rounds", type=int, default=1, help="seeded rounds (default 1)")
     p.add_argument("--no-record", action="store_true", help="no recorder, no bag")
+    p.add_argument("--random-geometry", action="store_true",
+                   help="start each round in a geometry drawn from its seed (ranges of the "
+                   "expert dataset) instead of the scenario's positions")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a "
                    f"free one in {DOMAIN_RANGE[0]}..{DOMAIN_RANGE[1]})")
     p.add_argument("--startup-timeout", type=float, default=120.0, dest="startup_timeout_s",
@@ -1151,7 +1179,8 @@ def main(argv: list[str] | None = None) -> int:
                 scenario=Path(scenario), out=out / f"round_{i:02d}" if rounds > 1 else out,
                 seed=seed0 + i, max_time_s=args.max_time_s, actor_model=args.actor_model,
                 network=args.network, blue=args.blue, record=not args.no_record,
-                domain_id=args.domain_id, startup_timeout_s=args.startup_timeout_s)
+                domain_id=args.domain_id, startup_timeout_s=args.startup_timeout_s,
+                random_geometry=args.random_geometry)
             try:
                 s = Round(opts, lambda: bool(stop), log if rounds == 1 else _quiet).run()
             except ConfigError as exc:

@@ -300,3 +300,19 @@ def test_sigint_ends_everything_within_5_s_and_finalises_the_bag(tmp_path: Path)
     s = json.loads((out / "summary.json").read_text())
     assert s["end_reason"] == "interrupted" and s["sim_time_s"] > 0.0
     assert not math.isnan(s["real_time_factor"])
+
+
+def test_random_geometry_is_drawn_from_the_seed():
+    base = yaml.safe_load(share_path("config", "scenario_default.yaml").read_text())
+    seats = orch.seats_of(base, "expert")
+    a = orch.round_scenario(base, seats, seed=5, max_time_s=None, random_geometry=True)
+    again = orch.round_scenario(base, seats, seed=5, max_time_s=None, random_geometry=True)
+    other = orch.round_scenario(base, seats, seed=6, max_time_s=None, random_geometry=True)
+    assert a == again and a["aircraft"] != other["aircraft"]
+    assert a["aircraft"] != base["aircraft"]
+    # The scenario's own settings survive; only positions, headings, altitudes, speeds change.
+    assert [x["name"] for x in a["aircraft"]] == [x["name"] for x in base["aircraft"]]
+    assert a["max_time_s"] == base["max_time_s"] and a["seed"] == 5
+    with pytest.raises(ConfigError, match="needs a seed"):
+        orch.round_scenario({**base, "seed": None}, seats, seed=None, max_time_s=None,
+                            random_geometry=True)

@@ -72,8 +72,9 @@ from typing import Any
 
 import numpy as np
 
-from bvr_nodes.core import expert, frames, fuzzy
-from bvr_nodes.core.config import AircraftConfig, ConfigError, Scenario, load_scenario, to_dict
+from bvr_nodes.core import expert, fuzzy
+from bvr_nodes.core.config import ConfigError, Scenario, load_scenario, to_dict
+from bvr_nodes.core.geometry import GeometryConfig, random_aircraft
 from bvr_nodes.core.maneuvers import MANEUVER_NAMES
 from bvr_nodes.core.runner import (
     CONTROLLERS,
@@ -97,30 +98,6 @@ COLUMNS: tuple[str, ...] = (
 
 
 @dataclass(frozen=True)
-class GeometryConfig:
-    """Ranges of the random start geometry (module table).
-
-    | key | unit | default | meaning |
-    | --- | --- | --- | --- |
-    | range_m | m | 40 000–100 000 | distance between the aircraft at the start |
-    | center_offset_m | m | 20 000 | radius of the disc the midpoint is drawn in |
-    | near_aspect_deg | deg | 60 | nose within ± this of the line of sight ... |
-    | p_near_aspect | - | 0.7 | ... with this probability, else any heading |
-    | altitude_m | m | 4000–10 000 | start altitude (inside the actor's training range) |
-    | speed_mps | m/s | 220–320 | start true airspeed |
-    | area_margin_m | m | 3000–30 000 | circular area radius = farther start point's distance + this |
-    """
-
-    range_m: tuple[float, float] = (40_000.0, 100_000.0)
-    center_offset_m: float = 20_000.0
-    near_aspect_deg: float = 60.0
-    p_near_aspect: float = 0.7
-    altitude_m: tuple[float, float] = (4000.0, 10_000.0)
-    speed_mps: tuple[float, float] = (220.0, 320.0)
-    area_margin_m: tuple[float, float] = (3000.0, 30_000.0)
-
-
-@dataclass(frozen=True)
 class EngagementSpec:
     """One engagement to fly: its id, seed and the scenario built from them."""
 
@@ -128,45 +105,6 @@ class EngagementSpec:
     seed: int
     scenario: Scenario
     geometry: dict[str, float]
-
-
-def random_aircraft(base: Scenario, rng: np.random.Generator,
-                    geometry: GeometryConfig) -> tuple[tuple[AircraftConfig, ...], dict]:
-    """Red and blue :class:`AircraftConfig` in a random geometry (module table) around the
-    origin of ``base``; also returns the drawn values (for the sidecar)."""
-    g = geometry
-    range_m = float(rng.uniform(*g.range_m))
-    los = float(rng.uniform(0.0, 2.0 * math.pi))  # compass bearing red → blue
-    r_off = g.center_offset_m * math.sqrt(float(rng.random()))
-    a_off = float(rng.uniform(0.0, 2.0 * math.pi))
-    mid_e, mid_n = r_off * math.sin(a_off), r_off * math.cos(a_off)
-    ue, un = math.sin(los), math.cos(los)
-    plane = frames.LocalTangentPlane(math.radians(base.origin_lat_deg),
-                                     math.radians(base.origin_lon_deg))
-    drawn: dict[str, float] = {"range_m": range_m, "los_bearing_deg": math.degrees(los),
-                               "mid_east_m": mid_e, "mid_north_m": mid_n}
-    coalition = {a.name: a.coalition for a in base.aircraft}
-    aircraft = []
-    for name, sign, bearing in (("red", -1.0, los), ("blue", 1.0, los + math.pi)):
-        if rng.random() < g.p_near_aspect:
-            off = float(rng.uniform(-g.near_aspect_deg, g.near_aspect_deg))
-        else:
-            off = float(rng.uniform(-180.0, 180.0))
-        heading = (math.degrees(bearing) + off) % 360.0
-        alt = float(rng.uniform(*g.altitude_m))
-        speed = float(rng.uniform(*g.speed_mps))
-        e, n = mid_e + sign * 0.5 * range_m * ue, mid_n + sign * 0.5 * range_m * un
-        lat, lon, _ = plane.enu_to_geodetic(e, n, 0.0)
-        aircraft.append(AircraftConfig(
-            name=name, coalition=coalition.get(name, name), model="f16",
-            lat_deg=math.degrees(lat), lon_deg=math.degrees(lon), altitude_m=alt,
-            heading_deg=heading, speed_mps=speed, ai=True))
-        drawn.update({f"{name}_heading_deg": heading, f"{name}_aspect_off_deg": off,
-                      f"{name}_altitude_m": alt, f"{name}_speed_mps": speed})
-    farthest = max(math.hypot(mid_e + s * 0.5 * range_m * ue, mid_n + s * 0.5 * range_m * un)
-                   for s in (-1.0, 1.0))
-    drawn["area_radius_m"] = farthest + float(rng.uniform(*g.area_margin_m))
-    return tuple(aircraft), drawn
 
 
 def engagement_specs(base: Scenario, n: int, seed: int, max_time_s: float,

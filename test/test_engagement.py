@@ -81,6 +81,11 @@ def test_outcome_rules():
     assert result == {"red": "win", "blue": "loss"} and "b destroyed" in reason
     result, _ = decide_outcome({"r": DESTROYED, "b": OPERATOR_ERROR}, side, {}, 10.0, 600.0)
     assert result == {"red": "draw", "blue": "draw"}
+    # Both down, a missile still in the air: nobody is left for it, so decide now (the
+    # simulator stops when all are down; Experiment 2 found rounds ending undecided).
+    result, reason = decide_outcome({"r": DESTROYED, "b": DESTROYED}, side, {"red": 1}, 10.0,
+                                    600.0)
+    assert result == {"red": "draw", "blue": "draw"} and reason == "no aircraft left"
     result, reason = decide_outcome({"r": ALIVE, "b": ALIVE}, side, {"red": 2}, 600.0, 600.0)
     assert result == {"red": "draw", "blue": "draw"} and reason == "timeout"
     result, _ = decide_outcome({"r": ALIVE, "b": DESTROYED}, side, {"blue": 1}, 600.0, 600.0)

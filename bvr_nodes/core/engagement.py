@@ -90,10 +90,12 @@ def decide_outcome(status: dict[str, str], coalition: dict[str, str],
     timeout = time_s >= max_time_s - 1e-9
     if not out and not timeout:
         return None
-    pending = [s for s in out if missiles_in_flight.get(s, 0) > 0]
-    if pending and not timeout:
-        return None
     still = [s for s in sides if flying[s]]
+    pending = [s for s in out if missiles_in_flight.get(s, 0) > 0]
+    # A downed side's missile may still kill a flying one; with nobody flying it cannot
+    # change anything (and the simulator stops when all are down, so decide now).
+    if pending and still and not timeout:
+        return None
     if len(still) == 1 and len(sides) > 1:
         result = {s: "win" if s in still else "loss" for s in sides}
         lost = ", ".join(f"{n} {status[n]}" for n in sorted(status) if status[n] != ALIVE)

@@ -3,9 +3,9 @@
 | file | what |
 | --- | --- |
 | ``php_row.pt`` | PHP-ROW actor (default of ``actor_node``) |
-| ``ppo.pt`` | plain PPO actor (no PHP, ROW ≡ 1) |
-| ``full_roll.pt`` | PHP, full roll restriction (ROW ≡ 1) |
-| ``no_roll.pt`` | PHP, no roll restriction (ROW ≡ 0) |
+| ``ppo.pt`` | plain PPO actor (no PHP, ROW ≡ 1); not shipped yet (README, "Trained actors") |
+| ``full_roll.pt`` | PHP, full roll restriction (ROW ≡ 1); not shipped yet |
+| ``no_roll.pt`` | PHP, no roll restriction (ROW ≡ 0); not shipped yet |
 | ``tactics.bif`` / ``.xmlbif`` | fitted Bayesian tactic network (pgmpy; fitting and reference) |
 | ``tactics.npz`` | the same network as numpy tables: what ``tactics_node`` and the runner load |
 

@@ -11,6 +11,7 @@ Metrics (all over the same fixed, seeded case set; a case = initial condition + 
 | altitude / speed error | mean ``|ΔH|``, ``|ΔV|`` over the last 50 steps of the window |
 | rolls in level flight | Table 4 col. 1: after the turn settles (``|Δψ| < 5°``), count the excursions of ``|φ|`` above 30° (a roll the task did not ask for), per case |
 | roll in high-curvature turns | Table 4 col. 2: mean ``|φ|`` (rad) while ``|Δψ| > 30°`` in cases with ``|Δψ(0)| > 90°`` |
+| altitude steps | level at 6000 m and 280 m/s, heading held, altitude setpoint −500 / +500 / +1500 m: altitude minus setpoint after 300 steps (m), a hold bias shows as the same sign everywhere |
 
 Experiment 1 (paper 5.2): four waypoints 2/4/6/8 km north of the start on a line, switched every
 400 steps, 3000 steps at 20,000 ft and 300 m/s, start heading east. Pursuit (Fig. 10): a PID-flown
@@ -162,6 +163,21 @@ def experiment1(controller, row: float = 0.5) -> dict:
             "crashed": bool(_crashed(s)), "steps": len(track)}
 
 
+ALTITUDE_STEPS_M = (-500.0, 500.0, 1500.0)
+
+
+def altitude_steps(controller, row: float = 0.5, steps: int = 300) -> list[float]:
+    """Altitude minus setpoint after ``steps`` for each step of :data:`ALTITUDE_STEPS_M`."""
+    ac, out = Aircraft(), []
+    for dh in ALTITUDE_STEPS_M:
+        s = ac.reset(InitialConditions(30.0, 120.0, 6000.0, 1.0, 280.0))
+        controller.reset()
+        for _ in range(steps):
+            s = ac.step(controller.act(s, 1.0, 6000.0 + dh, 280.0, row))
+        out.append(s.altitude_m - (6000.0 + dh))
+    return out
+
+
 def pursuit(controller, row: float = 0.5, steps: int = 1500) -> dict:
     """The actor chases a PID-flown target flying a triangle (legs of 300 steps)."""
     plane = frames.LocalTangentPlane(math.radians(30.0), math.radians(120.0))
@@ -263,6 +279,7 @@ def main(argv: list[str] | None = None) -> int:
         r["experiment1_min_distance_m"] = e1["min_distance_m"]
         r["experiment1_crashed"] = e1["crashed"]
         r["pursuit_mean_distance_m"] = pe["mean_distance_m"]
+        r["altitude_step_offsets_m"] = altitude_steps(ctrl, args.row)
         r["plots"] = plot(name, e1, pe, args.out)
         results[name] = r
         if args.write_metadata and m != "pid":

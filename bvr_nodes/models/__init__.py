@@ -3,9 +3,9 @@
 | file | what |
 | --- | --- |
 | ``php_row.pt`` | PHP-ROW actor (default of ``actor_node``) |
-| ``ppo.pt`` | plain PPO actor (no PHP, ROW ≡ 1); not shipped yet (README, "Trained actors") |
-| ``full_roll.pt`` | PHP, full roll restriction (ROW ≡ 1); not shipped yet |
-| ``no_roll.pt`` | PHP, no roll restriction (ROW ≡ 0); not shipped yet |
+| ``ppo.pt`` | plain PPO actor (no PHP, ROW ≡ 1), 2.0 M steps (README, "Trained actors") |
+| ``full_roll.pt`` | PHP, full roll restriction (ROW ≡ 1), 2.0 M steps |
+| ``no_roll.pt`` | PHP, no roll restriction (ROW ≡ 0), 2.0 M steps |
 | ``tactics.bif`` / ``.xmlbif`` | fitted Bayesian tactic network (pgmpy; fitting and reference) |
 | ``tactics.npz`` | the same network as numpy tables: what ``tactics_node`` and the runner load |
 

@@ -74,9 +74,7 @@ class SituationNode(Node):
         try:
             state = convert.joint_state_to_state(msg)
         except ValueError as exc:
-            self.rejected += 1
-            self.get_logger().warn(f"state rejected ({self.rejected}): {exc}",
-                                   throttle_duration_sec=1.0)
+            self._reject("state", exc)
             return
         self._arrived(convert.time_to_ns(msg.header.stamp), self.states, state)
 
@@ -91,11 +89,14 @@ class SituationNode(Node):
                 stamp = convert.time_to_ns(msg.header.stamp)
                 report = convert.joint_state_to_sensor_report(msg)
         except ValueError as exc:
-            self.rejected += 1
-            self.get_logger().warn(f"sensors rejected ({self.rejected}): {exc}",
-                                   throttle_duration_sec=1.0)
+            self._reject("sensors", exc)
             return
         self._arrived(stamp, self.reports, report)
+
+    def _reject(self, what: str, exc: ValueError) -> None:
+        self.rejected += 1
+        self.get_logger().warn(f"{what} rejected ({self.rejected}): {exc}",
+                               throttle_duration_sec=1.0)
 
     def _arrived(self, stamp: int, store: dict[int, AircraftState] | dict[int, SensorReport],
                  item: AircraftState | SensorReport) -> None:

@@ -7,11 +7,16 @@ graph: a free ``ROS_DOMAIN_ID`` (probed, in :data:`DOMAIN_RANGE`) and
 
 | process | namespace | parameters (``<out>/params.yaml``) |
 | --- | --- | --- |
-| ``recorder_node`` | ``/`` | ``bag_path=<out>/bag``, sim-time log times, deep queues (all topics) |
-| ``situation_node`` | ``/<ac>`` | ``use_sim_time`` |
-| ``tactics_node`` | ``/<ac>`` | ``policy`` (``bayes`` / ``expert``), ``network_path``, ``use_sim_time`` |
-| ``actor_node`` | ``/<ac>`` | ``model_path`` (``--actor-model``; ``pid`` for the scripted seat), ``use_sim_time`` |
+| ``recorder_node`` | ``/`` | ``bag_path=<out>/bag``, sim-time log times from the ``/clock`` it records (``log_time:=clock_topic``), deep queues (all topics) |
+| ``situation_node`` | ``/<ac>`` | - |
+| ``tactics_node`` | ``/<ac>`` | ``policy`` (``bayes`` / ``expert``), ``network_path`` |
+| ``actor_node`` | ``/<ac>`` | ``model_path`` (``--actor-model``; ``pid`` for the scripted seat) |
 | ``teleop_node`` | ``/<ac>`` | human seat only: runs in the foreground terminal, ``use_sim_time`` |
+
+No node but the teleop seat gets ``use_sim_time``: situation, tactics and actor stamp each
+output with its input's stamp and read no clock, and rclpy's time source would take every
+``/clock`` in each of them through a Python callback (a fifth of a lockstep step's CPU went
+into the seven ``/clock`` readers). They accept it if a user sets it.
 | ``simulator_node`` | ``/`` | ``scenario=<out>/scenario.yaml`` (seed, time limit, mode, seats applied) |
 
 ``params.yaml`` is one ROS 2 parameter file keyed by fully qualified node name: the
@@ -330,23 +335,21 @@ def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: E
         "simulator_node": {"scenario": str(out / "scenario.yaml"), "mode": "",
                            # the recorder is already subscribed; wait for slow actor start-ups
                            "startup_timeout_s": float(opts.startup_timeout_s)},
-        "recorder_node": {"bag_path": str(out / "bag"), "use_sim_time": True,
+        "recorder_node": {"bag_path": str(out / "bag"), "log_time": "clock_topic",
                           "queue_depth": RECORDER_QUEUE_DEPTH, "discovery_period_s": 0.1},
-        "situation_node": {"use_sim_time": True},
         "teleop_node": {"use_sim_time": True},
     }
     params = {}
     for n in nodes:
         values = {**base.get(n.exe, {}), **run.get(n.exe, {})}
         if n.exe == "tactics_node":
-            values.update(policy="expert" if n.seat == "expert" else "bayes",
-                          use_sim_time=True)
+            values["policy"] = "expert" if n.seat == "expert" else "bayes"
             if n.seat == "bayes":
                 values["network_path"] = str(Path(opts.network).resolve())
         elif n.exe == "actor_node":
             model = "pid" if n.seat == "scripted" or opts.actor_model == "pid" \
                 else str(Path(opts.actor_model).resolve())
-            values.update(model_path=model, use_sim_time=True)
+            values["model_path"] = model
             if scenario.get("mode", "lockstep") == "lockstep":
                 # Longer than the simulator's resend period, shorter than its lockstep
                 # timeout: a lost setpoint is repaired by a resend, never flown around.

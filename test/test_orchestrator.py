@@ -79,7 +79,10 @@ def test_each_seat_gets_its_processes_and_parameters(tmp_path: Path, blue: str,
     assert p["/simulator_node"]["scenario"] == str((tmp_path / "scenario.yaml").resolve())
     assert p["/recorder_node"]["bag_path"] == str((tmp_path / "bag").resolve())
     assert p["/red/tactics_node"]["policy"] == "bayes"
-    assert all(v["use_sim_time"] for k, v in p.items() if k.count("/") == 2)
+    # No per-aircraft AI node reads a clock: no time source taking every /clock.
+    assert not any(v.get("use_sim_time") for k, v in p.items()
+                   if k.count("/") == 2 and not k.endswith("teleop_node"))
+    assert p["/recorder_node"]["log_time"] == "clock_topic"
     assert scenario["seed"] == 7 and scenario["max_time_s"] == 12.0
     if blue == "human":
         assert scenario["mode"] == "realtime" and scenario["realtime_factor"] == 1.0

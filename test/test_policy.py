@@ -49,3 +49,30 @@ def test_to_command_maps_and_clips():
     c = to_command(np.array([2.0, -3.0, 0.5, -1.0]))
     assert (c.aileron, c.elevator, c.rudder, c.throttle) == (1.0, -1.0, 0.5, 0.0)
     assert to_command(np.array([0, 0, 0, 1.0])).throttle == 1.0
+
+
+def test_controller_numpy_forward_matches_torch():
+    """ActorController's numpy forward is the torch actor's mean within float32 rounding, on
+    the shipped actor and on observations well outside the training range."""
+    from bvr_nodes.core.policy import ActorController
+    from bvr_nodes.models import default_actor_path
+
+    model = load_actor(default_actor_path())
+    ctrl = ActorController(model)
+    obs = np.random.default_rng(0).normal(0.0, 2.0, size=(500, 13)).astype(np.float32)
+    for o in obs:
+        np.testing.assert_allclose(ctrl.mean_action(o), model.act_deterministic(o),
+                                   rtol=0.0, atol=1e-5)
+    with torch.no_grad():  # the weights are copied once: later training does not leak in
+        model.actor_mean[0].bias += 1.0
+    assert not np.allclose(ctrl.mean_action(obs[0]), model.act_deterministic(obs[0]))
+    assert np.isnan(ctrl.mean_action(np.full(13, np.nan, np.float32))).all()
+
+
+def test_controller_rejects_an_unknown_layer():
+    from bvr_nodes.core.policy import ActorController
+
+    model = ActorCritic()
+    model.actor_mean[1] = torch.nn.ReLU()
+    with pytest.raises(TypeError, match="ReLU"):
+        ActorController(model)

@@ -26,11 +26,12 @@ from rclpy.node import Node
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
 from ruamel.yaml import YAML
 from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 
-from bvr_nodes.nodes.qos import CONTROL_QOS, EVENTS_QOS, STATE_QOS
+from bvr_nodes.nodes.qos import CLOCK_QOS, CONTROL_QOS, EVENTS_QOS, STATE_QOS
 from bvr_nodes.nodes.recorder_node import ensure_type
 
 RECORDER = str(Path(sys.executable).with_name("recorder_node"))
@@ -183,6 +184,55 @@ def test_topics_parameter_records_only_listed(tmp_path: Path, ros_node) -> None:
         # use_sim_time with no /clock: log time is sim time 0, and the bag says so.
         assert reader.start_time == 0 and reader.end_time <= 1
     assert _metadata(bag)["custom_data"] == {"bvr_nodes.log_time_clock": "sim"}
+
+
+@pytest.mark.parametrize("record_clock", [True, False])
+def test_log_time_from_the_clock_topic(tmp_path: Path, ros_node, record_clock: bool) -> None:
+    """``log_time:=clock_topic``: each message is logged at the latest /clock received,
+    whether /clock is recorded (all topics) or only read for the time (``topics`` without it)."""
+    node, executor = ros_node
+    clock = node.create_publisher(Clock, "/clock", CLOCK_QOS)
+    data = node.create_publisher(String, "/data", STATE_QOS)
+    bag = tmp_path / "bag"
+    topics = [] if record_clock else ["-p", "topics:=[/data]"]
+    proc = _start_recorder("-p", f"bag_path:={bag}", "-p", "log_time:=clock_topic", *topics)
+    try:
+        assert _spin_until(executor, lambda: data.get_subscription_count() > 0
+                           and clock.get_subscription_count() > 0, 20.0)
+        time.sleep(0.3)  # both subscriptions matched on the recorder's side too
+        for k in range(1, 6):
+            msg = Clock()
+            msg.clock.sec, msg.clock.nanosec = divmod(k * 200_000_000 + 7, 1_000_000_000)
+            clock.publish(msg)
+            time.sleep(0.05)  # the two topics are separate readers: keep their order
+            data.publish(String(data=str(k)))
+            time.sleep(0.05)
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=5.0)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 0, out
+    with Reader(bag) as reader:
+        recorded = {c.topic for c in reader.connections}  # all: also the test node's /rosout
+        assert {"/clock", "/data"} <= recorded if record_clock else recorded == {"/data"}
+        logged = [(c.topic, t) for c, t, _ in reader.messages()]
+    assert [t for topic, t in logged if topic == "/data"] == [
+        k * 200_000_000 + 7 for k in range(1, 6)]
+    if record_clock:  # a /clock message is logged at its own time
+        assert [t for topic, t in logged if topic == "/clock"] == [
+            k * 200_000_000 + 7 for k in range(1, 6)]
+    assert _metadata(bag)["custom_data"] == {"bvr_nodes.log_time_clock": "sim"}
+
+
+def test_bad_log_time_fails_clearly(tmp_path: Path) -> None:
+    proc = _start_recorder("-p", f"bag_path:={tmp_path / 'b'}", "-p", "log_time:=gps")
+    try:
+        out, _ = proc.communicate(timeout=20.0)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 2 and "log_time" in out and "gps" in out, out
+    assert not (tmp_path / "b").exists()
 
 
 def test_existing_bag_path_fails_clearly(tmp_path: Path) -> None:

@@ -122,12 +122,34 @@ def load_actor(path: str | os.PathLike) -> ActorCritic:
 class ActorController:
     """The trained actor as a controller: state + setpoint → :class:`Command` (deterministic).
 
-    This is what the actor node and the evaluation call; it builds the observation with
-    :func:`bvr_nodes.core.observation.observation`, the function training used.
+    This is what the actor node, the runner and the evaluation call; it builds the observation
+    with :func:`bvr_nodes.core.observation.observation`, the function training used.
+
+    The mean action is computed with numpy on a float32 copy of ``model.actor_mean``'s layers
+    (taken at construction): the same layers and operations as
+    :meth:`ActorCritic.act_deterministic`, equal to it within float32 rounding (≤ 1e-5,
+    tested), in ~10 µs instead of torch's ~45 µs per call (one observation at a time, where
+    torch's per-call dispatch dominates; about a tenth of an in-process engagement step).
     """
 
     def __init__(self, model: ActorCritic) -> None:
         self.model = model
+        self._layers: list[tuple[np.ndarray, np.ndarray] | None] = []
+        for layer in model.actor_mean:
+            if isinstance(layer, nn.Linear):
+                self._layers.append((layer.weight.detach().numpy().astype(np.float32),
+                                     layer.bias.detach().numpy().astype(np.float32)))
+            elif isinstance(layer, nn.Tanh):
+                self._layers.append(None)
+            else:
+                raise TypeError(f"actor_mean: no numpy form for {type(layer).__name__}")
+
+    def mean_action(self, obs: np.ndarray) -> np.ndarray:
+        """The actor's mean action for one observation (float32, :data:`OBS_DIM`)."""
+        x = np.asarray(obs, dtype=np.float32)
+        for layer in self._layers:
+            x = np.tanh(x) if layer is None else layer[0] @ x + layer[1]
+        return x
 
     @classmethod
     def from_file(cls, path: str | os.PathLike) -> ActorController:
@@ -139,4 +161,4 @@ class ActorController:
     def act(self, state, heading_rad: float, altitude_m: float, speed_mps: float,
             row: float = 0.5) -> Command:
         obs = observation(state, heading_rad, altitude_m, speed_mps, row)
-        return to_command(self.model.act_deterministic(obs))
+        return to_command(self.mean_action(obs))

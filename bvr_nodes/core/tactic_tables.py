@@ -196,8 +196,8 @@ class TacticTables:
             # A likelihood that rules out every state carries no usable evidence: use the prior.
             weights.append(w / total if total > 0.0 else self.priors[i])
         sub = self.table[tuple(index)]
-        for w in weights:
-            sub = np.tensordot(w, sub, axes=(0, 0))
+        for w in weights:  # sum out the leading axis: tensordot's sum, without its overhead
+            sub = np.dot(w, sub.reshape(len(w), -1)).reshape(sub.shape[1:])
         if not weights:
             return sub.copy()
         return sub / sub.sum()

@@ -82,6 +82,7 @@ def spin_node(factory, name: str, args: list[str] | None = None,
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.task import Future
 
     rclpy.init(args=args)
     try:
@@ -91,12 +92,14 @@ def spin_node(factory, name: str, args: list[str] | None = None,
         rclpy.try_shutdown()
         return 2
     executor = make_executor(node.context)
+    never = Future()
     try:
         executor.add_node(node)
-        # spin_once in a loop, not spin(): this rclpy's EventsExecutor.spin() never hands a
-        # message from another process to its callbacks (and ignores SIGINT).
+        # Slices of spin_until_future_complete, not spin(): this rclpy's EventsExecutor.spin()
+        # never hands a message from another process to its callbacks (and ignores SIGINT);
+        # a slice handles every message in it in C++ (spin_once returns after each one).
         while node.context.ok():
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+            executor.spin_until_future_complete(never, timeout_sec=SPIN_TIMEOUT_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -106,7 +109,7 @@ def spin_node(factory, name: str, args: list[str] | None = None,
     return 0
 
 
-#: Wall seconds one ``spin_once`` of :func:`spin_node` waits at most (then checks the context).
+#: Wall seconds of one spin slice of :func:`spin_node` (then it checks the context).
 SPIN_TIMEOUT_S = 0.5
 #: ``BVR_EXECUTOR``: ``events`` (default) or ``single`` (rclpy's SingleThreadedExecutor).
 EXECUTOR_ENV = "BVR_EXECUTOR"

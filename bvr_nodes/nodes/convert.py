@@ -9,7 +9,7 @@
 | :class:`~bvr_nodes.core.sensors.SensorReport` | ``sensor_msgs/JointState`` | :func:`sensor_report_to_joint_state`, :func:`joint_state_to_sensor_report` |
 | any named float vector | ``sensor_msgs/JointState`` | :func:`named_vector_to_joint_state`, :func:`joint_state_to_dict` |
 | aircraft and missiles | ``visualization_msgs/Marker`` | :func:`aircraft_markers`, :func:`missile_marker`, :func:`delete_marker` |
-| pre-serialised hot-path messages | CDR ``bytes`` for ``Publisher.publish`` | :class:`PreSerialized`, :func:`odom_encoder`, :func:`encode_odom`, :func:`joint_state_encoder` |
+| pre-serialised hot-path messages | CDR ``bytes`` for ``Publisher.publish`` | :class:`PreSerialized`, :func:`odom_encoder`, :func:`encode_odom`, :func:`joint_state_encoder`, :func:`clock_encoder` (and :func:`parse_clock`) |
 
 Stamps are integer nanoseconds: step ``k`` is stamped exactly ``k * STEP_NS`` (0.2 s steps),
 never a float sum, so that the lockstep simulator can match a command's ``header.stamp`` with
@@ -31,6 +31,7 @@ from dataclasses import fields
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, Joy
 from visualization_msgs.msg import Marker
 
@@ -348,8 +349,9 @@ class PreSerialized:
     """
 
     def __init__(self, template, sentinel_blocks: Sequence[Sequence[float]],
-                 formats: Sequence[str] | None = None) -> None:
-        template.header.stamp.sec, template.header.stamp.nanosec = _SENTINEL_SEC, _SENTINEL_NSEC
+                 formats: Sequence[str] | None = None, stamp: Time | None = None) -> None:
+        stamp = template.header.stamp if stamp is None else stamp  # the Time patched per encode
+        stamp.sec, stamp.nanosec = _SENTINEL_SEC, _SENTINEL_NSEC
         buf = bytearray(serialize_message(template))
         if buf[:2] != b"\x00\x01":  # CDR little-endian encapsulation
             raise ValueError(f"unexpected CDR encapsulation {bytes(buf[:4])!r}")
@@ -368,6 +370,21 @@ class PreSerialized:
             packer.pack_into(buf, at, *values)
         return bytes(buf)
 
+
+def clock_encoder() -> PreSerialized:
+    """A :class:`PreSerialized` ``rosgraph_msgs/Clock`` (no header: the stamp is ``clock``);
+    ``encode(stamp_ns)``."""
+    msg = Clock()
+    return PreSerialized(msg, [], stamp=msg.clock)
+
+
+def parse_clock(data: bytes) -> int:
+    """Integer nanoseconds of a serialised ``rosgraph_msgs/Clock`` (``ValueError`` if it is
+    not little-endian CDR of one)."""
+    if len(data) < 12 or data[:2] != b"\x00\x01":
+        raise ValueError(f"not a little-endian CDR Clock ({len(data)} bytes)")
+    sec, nsec = _STAMP.unpack_from(data, 4)
+    return sec * NS_PER_S + nsec
 
 
 def odom_encoder(aircraft: str) -> PreSerialized:

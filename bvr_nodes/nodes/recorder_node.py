@@ -21,7 +21,8 @@ Parameters
 | ``topics`` | ``[]`` | topics to record (relative names resolve in the node's namespace); empty = all |
 | ``discovery_period_s`` | 0.2 | wall seconds between graph scans for new topics (0.01 .. 10) |
 | ``queue_depth`` | 100 | subscription history depth (keep last); transient-local topics get at least 1000 |
-| ``use_sim_time`` | false | standard: with true, log times are sim time from ``/clock`` |
+| ``log_time`` | ``node_clock`` | ``node_clock``: log time = the node clock at receipt (sim time with ``use_sim_time``); ``clock_topic``: the latest ``/clock`` this node received itself (sim time without rclpy's time source) |
+| ``use_sim_time`` | false | standard: with true, the node clock is sim time from ``/clock`` |
 
 QoS: each topic is subscribed with a profile matched to its publishers at discovery (as
 ``ros2 bag record`` does): reliable if every publisher is reliable, else best effort;
@@ -31,10 +32,15 @@ the bag (``offered_qos_profiles``), so a player can re-offer them. The profile i
 from the publishers present when the topic is first seen; a later publisher that offers less
 (volatile or best effort against a transient-local or reliable subscription) does not connect.
 
-Timestamps: each message's log time is the node clock when the callback ran (receive time):
-sim time with ``use_sim_time:=true`` (0 until the first ``/clock`` arrives), system time
-otherwise. The choice is stored in the bag's custom data (``bvr_nodes.log_time_clock``). The
-messages' own ``header.stamp`` is untouched inside the serialized data.
+Timestamps: each message's log time is its receive time. With ``log_time:=node_clock`` that is
+the node clock when the callback ran: sim time with ``use_sim_time:=true`` (0 until the first
+``/clock`` arrives), system time otherwise. With ``log_time:=clock_topic`` it is the sim time of
+the latest ``/clock`` message the recorder itself took (0 before the first), read from its
+bytes: the same sim receive time, without rclpy's time source, which would take every
+``/clock`` a second time through a Python callback and read the clock for each message
+(``bvr-engage`` records this way). The clock is stored in the bag's custom data
+(``bvr_nodes.log_time_clock``: ``sim`` or ``system``). The messages' own ``header.stamp`` is
+untouched inside the serialized data.
 
 Bag layout (rosbag2 version 9)::
 
@@ -69,6 +75,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 from rosbags.interfaces import (
     Connection,
     Qos,
@@ -81,8 +88,10 @@ from rosbags.interfaces import (
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
+from rosgraph_msgs.msg import Clock as ClockMsg
 
-from bvr_nodes.nodes import make_executor
+from bvr_nodes.nodes import convert, make_executor
+from bvr_nodes.nodes.qos import CLOCK_QOS
 
 #: The only supported storage plugin.
 STORAGE = "mcap"
@@ -90,6 +99,9 @@ STORAGE = "mcap"
 TRANSIENT_LOCAL_MIN_DEPTH = 1000
 #: Custom-data key saying which clock gave the log times.
 CLOCK_KEY = "bvr_nodes.log_time_clock"
+#: Values of the ``log_time`` parameter (module docstring).
+LOG_TIMES = ("node_clock", "clock_topic")
+CLOCK_TOPIC = "/clock"
 
 _MSGTYPE = re.compile(r"^\w+/msg/\w+$")
 
@@ -189,6 +201,11 @@ class RecorderNode(Node):
         self.depth = self.declare_parameter("queue_depth", 100, ParameterDescriptor(
             description="subscription history depth (1 .. 100000)",
             integer_range=[IntegerRange(from_value=1, to_value=100000)])).value
+        log_time = self.declare_parameter("log_time", LOG_TIMES[0], ParameterDescriptor(
+            description="log time: 'node_clock' (receipt, node clock) or 'clock_topic' "
+                        "(latest /clock received)")).value
+        if log_time not in LOG_TIMES:
+            raise ConfigError(f"parameter log_time: {log_time!r} is not one of {LOG_TIMES}")
         if storage != STORAGE:
             raise ConfigError(f"parameter storage: {storage!r} is not supported (only 'mcap')")
         if not bag_path:
@@ -203,18 +220,24 @@ class RecorderNode(Node):
             self.writer.open()
         except WriterError as exc:
             raise ConfigError(f"parameter bag_path: {exc}") from None
-        sim = self.get_parameter("use_sim_time").value
+        self.from_clock_topic = log_time == "clock_topic"
+        sim = self.from_clock_topic or self.get_parameter("use_sim_time").value
         self.writer.set_custom_data(CLOCK_KEY, "sim" if sim else "system")
         self.connections: dict[str, Connection] = {}
         self.counts: dict[str, int] = {}
         self.skipped: set[str] = set()
         self.subscriptions_by_topic: dict[str, Any] = {}
+        self.clock_ns = 0  # log_time clock_topic: sim time of the latest /clock
+        if self.from_clock_topic and self.wanted and CLOCK_TOPIC not in self.wanted:
+            # Not recorded, but its time is needed.
+            self.create_subscription(ClockMsg, CLOCK_TOPIC, self._on_clock, CLOCK_QOS, raw=True)
         # Wall-clock timer: with use_sim_time and a paused (or absent) /clock, a sim-time timer
         # would never fire and the recorder would never discover a topic.
         self.create_timer(period_s, self.discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"recording {sorted(self.wanted) or 'all topics'} into {bag_path} ({STORAGE}, "
-            f"log time = {'sim' if sim else 'system'} clock)")
+            f"log time = {'sim' if sim else 'system'} clock"
+            f"{' (/clock received)' if self.from_clock_topic else ''})")
         self.discover()
 
     def discover(self) -> None:
@@ -259,8 +282,20 @@ class RecorderNode(Node):
             f"recording {topic} [{msgtype}] {qos.reliability.name.lower()} "
             f"{qos.durability.name.lower()} depth {qos.depth}")
 
+    def _on_clock(self, data: bytes) -> None:
+        try:
+            self.clock_ns = convert.parse_clock(data)
+        except ValueError as exc:  # keep the last good time; the message is still recorded
+            self.get_logger().warn(f"{CLOCK_TOPIC}: {exc}", throttle_duration_sec=1.0)
+
     def on_message(self, topic: str, data: bytes) -> None:
-        self.writer.write(self.connections[topic], self.get_clock().now().nanoseconds, data)
+        if self.from_clock_topic:
+            if topic == CLOCK_TOPIC:
+                self._on_clock(data)
+            log_ns = self.clock_ns
+        else:
+            log_ns = self.get_clock().now().nanoseconds
+        self.writer.write(self.connections[topic], log_ns, data)
         self.counts[topic] += 1
 
     def close(self) -> None:
@@ -294,9 +329,10 @@ def main(args: list[str] | None = None) -> int:
         return 2
     executor = make_executor(node.context)  # EventsExecutor: ~15 messages per step
     executor.add_node(node)
+    never = Future()  # spin in 0.1 s slices (then look at the signal flag), not per message
     try:
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        while not stop and node.context.ok():
+            executor.spin_until_future_complete(never, timeout_sec=0.1)
     except ExternalShutdownException:
         pass
     finally:

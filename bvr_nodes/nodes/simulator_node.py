@@ -175,7 +175,7 @@ class SimulatorNode(Node):
 
         # Per-step messages are published as pre-serialised CDR bytes: converting a Python
         # message to C is most of what an rclpy publish costs.
-        self._clock = Clock()
+        self._clock_enc = convert.clock_encoder()
         self._odom_enc = {n: convert.odom_encoder(n) for n in self.names}
         self._state_enc = {n: convert.state_encoder() for n in self.names}
         self._sensors_enc = convert.sensors_encoder()
@@ -275,8 +275,7 @@ class SimulatorNode(Node):
         self.current_ns = ns
         for n in self.names if world.step_count % self.state_every == 0 else ():
             self._send_state(n, ns)
-        convert.ns_to_time(ns, self._clock.clock)
-        self.clock_pub.publish(self._clock)
+        self.clock_pub.publish(self._clock_enc.encode(ns))
         if world.step_count % self.marker_every == 0:
             self._publish_markers(ns)
             self._publish_stats(ns)

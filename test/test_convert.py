@@ -9,6 +9,7 @@ import pytest
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, Joy
 
 from bvr_nodes.core import frames
@@ -182,6 +183,15 @@ def test_markers_sit_on_the_aircraft(state: AircraftState) -> None:
     assert (delete.ns, delete.id, delete.action) == ("missiles", 3, delete.DELETE)
 
 
+def test_reused_markers_equal_new_ones(state: AircraftState, world: World) -> None:
+    """The simulator moves one pair per aircraft: the result equals a freshly built pair."""
+    pair = convert.aircraft_markers("red", 0, state, (1.0, 0.0, 0.0, 1.0), 5)
+    other = world.states["blue"]
+    moved = convert.update_aircraft_markers(pair, "red", other, (0.5, 0.5, 0.5, 0.6), 10)
+    assert moved is pair
+    assert pair == convert.aircraft_markers("red", 0, other, (0.5, 0.5, 0.5, 0.6), 10)
+
+
 def test_pre_serialised_messages_decode_to_the_converted_ones(world: World) -> None:
     ns = convert.step_to_ns(987_654)
     for name in ("red", "blue"):
@@ -190,6 +200,9 @@ def test_pre_serialised_messages_decode_to_the_converted_ones(world: World) -> N
         for stamp in (0, ns):  # the buffer is reused: a second encode must fully overwrite
             odom = deserialize_message(convert.encode_odom(encoder, state, stamp), Odometry)
             assert odom == convert.state_to_odom(state, name, stamp)
+        clock = deserialize_message(convert.clock_encoder().encode(ns), Clock)
+        assert convert.time_to_ns(clock.clock) == ns
+        assert convert.parse_clock(convert.clock_encoder().encode(ns)) == ns
         js = deserialize_message(convert.encode_state(convert.state_encoder(), state, ns),
                                  JointState)
         assert js == convert.state_to_joint_state(state, ns)
@@ -250,3 +263,10 @@ def test_parse_joy_equals_deserialize() -> None:
         assert list(got_buttons) == list(back.buttons)
     with pytest.raises(ValueError):
         convert.parse_joy(b"\x00\x01\x00\x00\x01")
+
+
+def test_parse_clock_rejects_other_bytes() -> None:
+    with pytest.raises(ValueError, match="Clock"):
+        convert.parse_clock(b"\x00\x01\x00\x00\x01")
+    with pytest.raises(ValueError, match="CDR"):
+        convert.parse_clock(b"\x01\x00" + bytes(10))  # big-endian encapsulation

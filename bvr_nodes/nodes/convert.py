@@ -8,7 +8,7 @@
 | :class:`~bvr_nodes.core.aircraft.Command` | ``sensor_msgs/Joy`` | :func:`joy_to_command`, :func:`command_to_joy`, :func:`joy_fire` |
 | :class:`~bvr_nodes.core.sensors.SensorReport` | ``sensor_msgs/JointState`` | :func:`sensor_report_to_joint_state`, :func:`joint_state_to_sensor_report` |
 | any named float vector | ``sensor_msgs/JointState`` | :func:`named_vector_to_joint_state`, :func:`joint_state_to_dict` |
-| aircraft and missiles | ``visualization_msgs/Marker`` | :func:`aircraft_markers`, :func:`missile_marker`, :func:`delete_marker` |
+| aircraft and missiles | ``visualization_msgs/Marker`` | :func:`aircraft_markers`, :func:`update_aircraft_markers`, :func:`missile_marker`, :func:`delete_marker` |
 | pre-serialised hot-path messages | CDR ``bytes`` for ``Publisher.publish`` | :class:`PreSerialized`, :func:`odom_encoder`, :func:`encode_odom`, :func:`joint_state_encoder`, :func:`clock_encoder` (and :func:`parse_clock`) |
 
 Stamps are integer nanoseconds: step ``k`` is stamped exactly ``k * STEP_NS`` (0.2 s steps),
@@ -289,17 +289,30 @@ def _marker(ns: str, marker_id: int, kind: int, stamp_ns: int, colour: Colour) -
 def aircraft_markers(name: str, index: int, state: AircraftState, colour: Colour,
                      stamp_ns: int) -> list[Marker]:
     """An ARROW along the nose (ns ``aircraft``) and a TEXT label (ns ``labels``), in ``map``."""
-    (px, py, pz, qx, qy, qz, qw), _ = _odom_blocks(state)
     arrow = _marker("aircraft", index, Marker.ARROW, stamp_ns, colour)
     arrow.scale.x, arrow.scale.y, arrow.scale.z = AIRCRAFT_ARROW_M
     label = _marker("labels", index, Marker.TEXT_VIEW_FACING, stamp_ns, colour)
     label.scale.z = LABEL_HEIGHT_M
+    markers = [arrow, label]
+    update_aircraft_markers(markers, name, state, colour, stamp_ns)
+    return markers
+
+
+def update_aircraft_markers(markers: list[Marker], name: str, state: AircraftState,
+                            colour: Colour, stamp_ns: int) -> list[Marker]:
+    """Move :func:`aircraft_markers`' pair to ``state`` in place (stamp, pose, colour, label
+    text) and return it: building Marker objects anew costs more than the rest of a step's
+    marker work."""
+    (px, py, pz, qx, qy, qz, qw), _ = _odom_blocks(state)
+    arrow, label = markers
     label.text = f"{name} {state.altitude_m:.0f} m"
     for m, up in ((arrow, 0.0), (label, 2.0 * LABEL_HEIGHT_M)):
+        ns_to_time(stamp_ns, m.header.stamp)
+        m.color.r, m.color.g, m.color.b, m.color.a = colour
         m.pose.position.x, m.pose.position.y, m.pose.position.z = px, py, pz + up
         m.pose.orientation.x, m.pose.orientation.y = qx, qy
         m.pose.orientation.z, m.pose.orientation.w = qz, qw
-    return [arrow, label]
+    return markers
 
 
 def missile_marker(missile, colour: Colour, stamp_ns: int) -> Marker:

@@ -181,6 +181,7 @@ class SimulatorNode(Node):
         self._sensors_enc = convert.sensors_encoder()
         self._stats_enc = convert.joint_state_encoder(list(self.stats()))
         self._missile_ids: set[int] = set()
+        self._aircraft_markers: dict[str, list] = {}  # reused: see convert.update_aircraft_markers
 
         # The step loop waits on the control subscriptions directly (an executor rebuilds its
         # wait set for every callback, which would cap lockstep near 100x real time).
@@ -291,7 +292,13 @@ class SimulatorNode(Node):
         world, markers = self.world, []
         for i, n in enumerate(self.names):
             colour = COLOURS.get(self.coalition[n], DEAD_COLOUR) if world.alive[n] else DEAD_COLOUR
-            markers += convert.aircraft_markers(n, i, world.states[n], colour, ns)
+            if n in self._aircraft_markers:
+                convert.update_aircraft_markers(self._aircraft_markers[n], n, world.states[n],
+                                                colour, ns)
+            else:
+                self._aircraft_markers[n] = convert.aircraft_markers(n, i, world.states[n],
+                                                                     colour, ns)
+            markers += self._aircraft_markers[n]
         shown = set()
         for m in getattr(world, "missiles", ()):
             colour = COLOURS.get(self.coalition.get(m.owner, ""), DEAD_COLOUR)

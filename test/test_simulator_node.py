@@ -140,11 +140,12 @@ def test_lockstep_advances_exactly_one_step_per_command(tmp_path, start_node, pi
     assert pilot.clock == expected  # /clock: +0.2 s exactly per command, nothing skipped
     for n in NAMES:  # every aircraft's odom and state each step, stamped like /clock
         # An unanswered state is sent again after RESEND_S (here at the held step): dedupe.
+        # Odom is not resent: no controller flies from it.
         odom = [convert.time_to_ns(o.header.stamp) for o in pilot.odom[n]]
-        assert list(dict.fromkeys(odom)) == expected
-        assert len(odom) == len(expected) + pilot.end()["stats"][f"{n}/resent"]
+        assert odom == expected
         state = [convert.time_to_ns(s.header.stamp) for s in pilot.state[n]]
         assert list(dict.fromkeys(state)) == expected
+        assert len(state) == len(expected) + pilot.end()["stats"][f"{n}/resent"]
         assert all(_finite(o) for o in pilot.odom[n])
         assert pilot.odom[n][0].header.frame_id == "map"
         assert pilot.odom[n][0].child_frame_id == f"{n}/base_link"

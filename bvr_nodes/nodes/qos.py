@@ -4,21 +4,27 @@ Publishers and subscribers of a topic import the same constant, so that they alw
 
 | constant | reliability | durability | history | topics |
 | --- | --- | --- | --- | --- |
-| ``CLOCK_QOS`` | reliable | volatile | keep last 10 | ``/clock`` (a reliable writer also serves rclpy's best-effort ``use_sim_time`` reader) |
-| ``STATE_QOS`` | reliable | volatile | keep last 10 | ``<ac>/odom``, ``<ac>/state``, ``<ac>/sensors`` |
-| ``CHAIN_QOS`` | reliable | volatile | keep last 10 | ``<ac>/situation``, ``<ac>/setpoint``, ``<ac>/tactic`` |
-| ``CONTROL_QOS`` | reliable | volatile | keep last 10 | ``<ac>/control`` |
+| ``CLOCK_QOS`` | reliable | volatile | keep last 100 | ``/clock`` (a reliable writer also serves rclpy's best-effort ``use_sim_time`` reader) |
+| ``STATE_QOS`` | reliable | volatile | keep last 100 | ``<ac>/odom``, ``<ac>/state``, ``<ac>/sensors`` |
+| ``CHAIN_QOS`` | reliable | volatile | keep last 100 | ``<ac>/situation``, ``<ac>/setpoint``, ``<ac>/tactic`` |
+| ``CONTROL_QOS`` | reliable | volatile | keep last 100 | ``<ac>/control`` |
 | ``EVENTS_QOS`` | reliable | transient local | keep last 1000 | ``/engagement/events`` (a late joiner still gets ``start``) |
-| ``MARKER_QOS`` | reliable | volatile | keep last 10 | ``/visualization/markers`` |
+| ``MARKER_QOS`` | reliable | volatile | keep last 100 | ``/visualization/markers`` |
 | ``STATS_QOS`` | reliable | transient local | keep last 1 | ``/simulator/stats`` (latest counters for a late joiner) |
 
 Every profile is reliable because lockstep must not lose a step; a transient-local
-publisher also serves volatile subscribers, the reverse does not connect.
+publisher also serves volatile subscribers, the reverse does not connect. A reliable keep-last
+writer drops its oldest sample for every reader once ``depth`` samples are unacknowledged, so
+the depth is how far a reader (the recorder, on a busy machine) may fall behind without a
+loss: 100 steps, 0.4 s of wall time at the graph's 50x.
 """
 
 from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+#: History depth of the per-step topics' writers (and readers): see the module docstring.
+PUBLISHER_DEPTH = 100
 
 
 def _profile(depth: int, transient_local: bool = False) -> QoSProfile:
@@ -31,10 +37,10 @@ def _profile(depth: int, transient_local: bool = False) -> QoSProfile:
     )
 
 
-CLOCK_QOS = _profile(10)
-STATE_QOS = _profile(10)
-CHAIN_QOS = _profile(10)
-CONTROL_QOS = _profile(10)
+CLOCK_QOS = _profile(PUBLISHER_DEPTH)
+STATE_QOS = _profile(PUBLISHER_DEPTH)
+CHAIN_QOS = _profile(PUBLISHER_DEPTH)
+CONTROL_QOS = _profile(PUBLISHER_DEPTH)
 EVENTS_QOS = _profile(1000, transient_local=True)
-MARKER_QOS = _profile(10)
+MARKER_QOS = _profile(PUBLISHER_DEPTH)
 STATS_QOS = _profile(1, transient_local=True)

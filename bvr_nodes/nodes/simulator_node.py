@@ -18,7 +18,8 @@ Topics (``<ac>`` is each aircraft's ``name`` in the scenario, e.g. ``/red``; QoS
 | ``<ac>/control`` | sensor_msgs/Joy | sub | - | axes [aileron, elevator, rudder, throttle], buttons [fire] |
 
 Every published message of step ``k`` is stamped ``k * 0.2 s`` exactly (integer ns); within a
-step the states go out first, then ``/clock``, then the step's events.
+step every ``state`` and ``sensors`` goes out first, then ``/clock``, then every ``odom``, then
+the step's events. A resent state (lockstep) is ``state`` and ``sensors`` only.
 
 Parameters (read-only, validated at start-up; a bad value exits non-zero naming it):
 
@@ -267,16 +268,20 @@ class SimulatorNode(Node):
     # --- output ------------------------------------------------------------------------------
 
     def _publish_state(self) -> None:
-        """Publish every aircraft's odom/state/sensors, then /clock, all stamped with step k.
+        """Publish every aircraft's state and sensors, then /clock, then every odom, all
+        stamped with step k.
 
-        /clock goes last: a controller woken by it finds the states already sent, and the
-        sim is not pre-empted mid-publish by a controller it woke (2-core machines).
+        What the controllers wait for goes first; odom (no node flies from it: the recorder,
+        RViz) after /clock, off the lockstep's critical path.
         """
         world, ns = self.world, convert.step_to_ns(self.world.step_count)
         self.current_ns = ns
-        for n in self.names if world.step_count % self.state_every == 0 else ():
+        send = self.names if world.step_count % self.state_every == 0 else ()
+        for n in send:
             self._send_state(n, ns)
         self.clock_pub.publish(self._clock_enc.encode(ns))
+        for n in send:
+            self._send_odom(n, ns)
         if world.step_count % self.marker_every == 0:
             self._publish_markers(ns)
             self._publish_stats(ns)
@@ -372,13 +377,16 @@ class SimulatorNode(Node):
             self._send_state(n, self.current_ns)
 
     def _send_state(self, n: str, ns: int) -> None:
-        """Publish aircraft ``n``'s odom, state and sensors stamped ``ns``."""
+        """Publish aircraft ``n``'s state and sensors stamped ``ns``."""
         state = self.world.states[n]
-        self.odom_pub[n].publish(convert.encode_odom(self._odom_enc[n], state, ns))
         self.state_pub[n].publish(convert.encode_state(self._state_enc[n], state, ns))
         if self.has_sensors:
             self.sensors_pub[n].publish(
                 convert.encode_sensors(self._sensors_enc, self.world.sensor_report(n), ns))
+
+    def _send_odom(self, n: str, ns: int) -> None:
+        """Publish aircraft ``n``'s odom stamped ``ns``."""
+        self.odom_pub[n].publish(convert.encode_odom(self._odom_enc[n], self.world.states[n], ns))
 
     def _await_tick(self, tick_wall: float) -> None:
         """Realtime: take commands until ``tick_wall``, then apply the stale-command watchdog."""

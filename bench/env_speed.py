@@ -35,19 +35,22 @@ def raw_steps_per_s(steps: int) -> float:
     return steps / (time.perf_counter() - t)
 
 
-def env_steps_per_s(steps: int) -> tuple[float, int]:
+def env_steps_per_s(steps: int) -> tuple[float, int, float]:
+    """(steps/s including resets, resets, seconds spent in the resets)."""
     env = HeadingEnv()
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     actions = rng.uniform(-0.2, 0.2, (steps, 4)).astype(np.float32)
-    resets = 0
+    resets, reset_s = 0, 0.0
     t = time.perf_counter()
     for a in actions:
         _, _, term, trunc, _ = env.step(a)
         if term or trunc:
+            t_reset = time.perf_counter()
             env.reset()
+            reset_s += time.perf_counter() - t_reset
             resets += 1
-    return steps / (time.perf_counter() - t), resets
+    return steps / (time.perf_counter() - t), resets, reset_s
 
 
 def main() -> None:
@@ -58,12 +61,16 @@ def main() -> None:
     raws, envs = [], []
     for _ in range(a.repeats):  # interleaved, so machine noise hits both alike
         raws.append(raw_steps_per_s(a.steps))
-        sps, resets = env_steps_per_s(a.steps)
-        envs.append(sps)
-    raw, env = max(raws), max(envs)
+        envs.append(env_steps_per_s(a.steps))
+    raw = max(raws)
+    env, resets, reset_s = max(envs)
+    stepping = a.steps / (a.steps / env - reset_s)
     print(f"raw JSBSim 12-frame steps/s: {raw:8.0f}")
-    print(f"HeadingEnv steps/s:          {env:8.0f}  ({resets} resets in {a.steps} steps)")
+    print(f"HeadingEnv steps/s:          {env:8.0f}  ({resets} resets in {a.steps} steps, "
+          f"{1e3 * reset_s / max(1, resets):.1f} ms each: FDM rebuild + trim)")
     print(f"ratio env/raw:               {env / raw:8.2f}  (target >= 0.8)")
+    print(f"  stepping alone (resets' time taken out): {stepping / raw:.2f}; the resets are "
+          f"{100 * reset_s * env / a.steps:.0f} % of the env's time")
 
 
 if __name__ == "__main__":

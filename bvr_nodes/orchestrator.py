@@ -12,12 +12,12 @@ graph: a free ``ROS_DOMAIN_ID`` (probed, in :data:`DOMAIN_RANGE`) and
 | ``tactics_node`` | ``/<ac>`` | ``policy`` (``bayes`` / ``expert``), ``network_path`` |
 | ``actor_node`` | ``/<ac>`` | ``model_path`` (``--actor-model``; ``pid`` for the scripted seat) |
 | ``teleop_node`` | ``/<ac>`` | human seat only: runs in the foreground terminal, ``use_sim_time`` |
+| ``simulator_node`` | ``/`` | ``scenario=<out>/scenario.yaml`` (seed, time limit, mode, seats applied) |
 
 No node but the teleop seat gets ``use_sim_time``: situation, tactics and actor stamp each
 output with its input's stamp and read no clock, and rclpy's time source would take every
-``/clock`` in each of them through a Python callback (a fifth of a lockstep step's CPU went
-into the seven ``/clock`` readers). They accept it if a user sets it.
-| ``simulator_node`` | ``/`` | ``scenario=<out>/scenario.yaml`` (seed, time limit, mode, seats applied) |
+``/clock`` in each of them through a Python callback, one more message per step per node
+(README, "Full engagement"). They accept it if a user sets it.
 
 ``params.yaml`` is one ROS 2 parameter file keyed by fully qualified node name: the
 ``ros__parameters`` of every parameter file in the package's ``config/`` (by node name), then

@@ -199,7 +199,7 @@ def test_log_time_from_the_clock_topic(tmp_path: Path, ros_node, record_clock: b
     try:
         assert _spin_until(executor, lambda: data.get_subscription_count() > 0
                            and clock.get_subscription_count() > 0, 20.0)
-        time.sleep(0.3)  # both subscriptions matched on the recorder's side too
+        time.sleep(1.0)  # the recorder's readers match a moment later: a loaded CI machine
         for k in range(1, 6):
             msg = Clock()
             msg.clock.sec, msg.clock.nanosec = divmod(k * 200_000_000 + 7, 1_000_000_000)

@@ -83,7 +83,7 @@ def test_scores_hand_computed_with_negative_wrap():
     assert s.s_d == pytest.approx(60018.7470 / 100_000.0, rel=1e-6)
     assert s.s_h == pytest.approx(0.15)
     assert s.s_v == pytest.approx((math.hypot(300.0, 10.0) - 250.0) / 340.0)
-    assert s.s_a == pytest.approx(160.0 / 180.0)
+    assert s.s_a == pytest.approx(1.0 - (40.0 + 160.0) / 180.0)
     assert (s.w_missile_warning, s.s_radar_track, s.g_datalink_guidance, s.f_inside_area,
             s.l_launch_cue) == (True, True, False, True, True)
     assert s.target_bearing_rad == pytest.approx(D(10.0))
@@ -99,7 +99,7 @@ def test_positive_wrap_and_relative_heading():
     assert math.degrees(s.phi_a_rad) == pytest.approx(-40.0)
     assert math.degrees(s.phi_t_rad) == pytest.approx(160.0)
     assert math.degrees(s.delta_phi_rad) == pytest.approx(-160.0)
-    assert s.s_a == pytest.approx(-160.0 / 180.0)
+    assert s.s_a == pytest.approx(1.0 - (40.0 + 160.0) / 180.0)
     # Δφ is the relative heading wrap(psi_A − psi_T) = 50 − 210 = −160°.
     assert s.s_v == pytest.approx(0.0, abs=1e-12)
 
@@ -110,7 +110,21 @@ def test_no_wrap_in_between():
     assert math.degrees(s.phi_a_rad) == pytest.approx(30.0)
     assert math.degrees(s.phi_t_rad) == pytest.approx(-15.0)
     assert math.degrees(s.delta_phi_rad) == pytest.approx(-45.0)
-    assert s.s_a == pytest.approx(-0.25)
+    assert s.s_a == pytest.approx(1.0 - (30.0 + 15.0) / 180.0)
+
+
+@pytest.mark.parametrize("own_track, target_track, bearing, want", [
+    (0.0, 0.0, 0.0, 1.0),      # behind it, nose on: offensive
+    (180.0, 180.0, 0.0, -1.0),  # it is behind us, nose on us: defensive
+    (0.0, 180.0, 0.0, 0.0),    # head-on
+    (180.0, 0.0, 0.0, 0.0),    # both cold
+    (90.0, 0.0, 0.0, 0.5),     # we are abeam its tail, it flies away
+])
+def test_angle_advantage_tells_attack_from_defence(own_track, target_track, bearing, want):
+    # The paper's Δφ is 0 both in a tail chase and when being chased; S_A is not.
+    own = own_state(track_deg=own_track)
+    s = assess(own, tracked(own, bearing, 30_000.0, 0.0, target_track, 250.0))
+    assert s.s_a == pytest.approx(want, abs=1e-9)
 
 
 def test_scores_clip_to_unit_interval():

@@ -40,6 +40,8 @@ in sustained turns. ``altitude_penalty`` (a deviation, see README) adds the per-
 ``−w_P · min(|ΔH|, 3 km) / 1 km``, which does change the optimum: every metre off costs.
 ``speed_penalty`` does the same for speed, ``−w_S · min(|ΔV|, 200 m/s) / 100 m/s``: a sustained
 turn that bleeds 100 m/s of speed to keep its rate is what lost Experiment 1 its altitude.
+``heading_penalty`` adds ``−w_ψP · |Δψ| / π`` per step: the paper's R_ψ is flat beyond ~15°
+and F only pays for progress, so neither prices how *long* a turn takes (Fig 11's settle time).
 
 ## Target segments (a deviation, see README)
 The paper draws only fixed targets (``step``). A tactics layer does not: it steers at a bearing
@@ -116,6 +118,7 @@ class EnvConfig:
     | altitude_shaping | 1/km | w_H of the potential-based altitude term (0: off) |
     | altitude_penalty | 1/km | w_P of the per-step altitude error penalty (0: off) |
     | speed_penalty | 1/(100 m/s) | w_S of the per-step speed error penalty (0: off) |
+    | heading_penalty | 1/π | w_ψP of the per-step heading error penalty (0: off) |
     | shaping_gamma | - | γ of that term; the trainer sets it to its own discount |
     | dh_scale_m | m | scale of the observed altitude error (:mod:`bvr_nodes.core.flight.observation`) |
     | segment_mix | - | probabilities of the ``step``, ``waypoint``, ``orbit`` segments (module docstring); ``(1, 0, 0)`` is the paper's task |
@@ -139,6 +142,7 @@ class EnvConfig:
     altitude_shaping: float = 0.0
     altitude_penalty: float = 0.0
     speed_penalty: float = 0.0
+    heading_penalty: float = 0.0
     shaping_gamma: float = 0.99
     segment_mix: tuple[float, float, float] = (1.0, 0.0, 0.0)
     dh_scale_m: float = DH_SCALE_M
@@ -152,12 +156,16 @@ class EnvConfig:
             raise ValueError(f"row_mode must be 'random' or 'fixed', got {self.row_mode!r}")
         if not 0.0 <= self.row_value <= 1.0:
             raise ValueError(f"row_value must lie in [0, 1], got {self.row_value}")
-        for name in ("heading_shaping", "altitude_shaping", "altitude_penalty", "speed_penalty"):
+        for name in ("heading_shaping", "altitude_shaping", "altitude_penalty", "speed_penalty",
+                     "heading_penalty"):
             w = getattr(self, name)
             if not (math.isfinite(w) and w >= 0.0):
                 raise ValueError(f"{name} must be finite and >= 0, got {w}")
         if not 0.0 < self.shaping_gamma <= 1.0:
             raise ValueError(f"shaping_gamma must lie in (0, 1], got {self.shaping_gamma}")
+        lo, hi = self.init_speed_mps
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+            raise ValueError(f"init_speed_mps must be 0 < low <= high, got {self.init_speed_mps}")
         if not (math.isfinite(self.dh_scale_m) and self.dh_scale_m > 0.0):
             raise ValueError(f"dh_scale_m must be finite and > 0, got {self.dh_scale_m}")
         mix = tuple(self.segment_mix)
@@ -294,6 +302,9 @@ class HeadingEnv(gym.Env):
         if c.speed_penalty:
             reward -= c.speed_penalty * min(abs(self.target[2] - self.state.airspeed_mps),
                                             SPEED_PENALTY_CAP_MPS) / 100.0
+        if c.heading_penalty:
+            reward -= c.heading_penalty * abs(
+                heading_error_rad(self.target[0], self.state.heading_rad)) / math.pi
         if weights != (0.0, 0.0):
             reward += c.shaping_gamma * shaping_potential(self.state, *self.target[:2],
                                                           *weights) - phi

@@ -87,6 +87,11 @@ class Args:
     """weight per km of the per-step altitude error penalty (0: the paper's reward only)"""
     speed_penalty: float = 0.0
     """weight per 100 m/s of the per-step speed error penalty (0: the paper's reward only)"""
+    heading_penalty: float = 0.0
+    """weight per π rad of the per-step heading error penalty (0: the paper's reward only)"""
+    init_speed_min: float = 200.0
+    """lowest start speed in m/s (up to 340); below 200 the actor meets the slow, energy-depleted
+    states a sustained turn leaves it in, and learns to recover from them"""
     dh_scale_m: float = 1000.0
     """scale of the observed altitude error (core.observation); an --init-actor trained with
     another scale has its first layer's dh column rescaled so that it flies as before"""
@@ -124,6 +129,9 @@ def env_config(args: Args) -> EnvConfig:
                                altitude_shaping=args.altitude_shaping, shaping_gamma=args.gamma,
                                altitude_penalty=args.altitude_penalty, dh_scale_m=args.dh_scale_m,
                                speed_penalty=args.speed_penalty,
+                               heading_penalty=args.heading_penalty,
+                               init_speed_mps=(args.init_speed_min,
+                                               max(args.init_speed_min, 340.0)),
                                segment_mix=tuple(float(x) for x in args.segment_mix.split(",")))
 
 

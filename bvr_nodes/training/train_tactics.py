@@ -12,8 +12,12 @@ held-out **test** engagements against the expert's label:
 | ``soft`` | the scores as membership degrees (virtual evidence, the ``mu_*`` columns), the binaries hard |
 | ``train_full`` | ``full`` on the training rows (for reference) |
 
-Each figure: accuracy, per-class recall (NaN for a class without test rows) and the confusion
-matrix (rows: expert, columns: network, :data:`~bvr_nodes.core.tactics.maneuvers.MANEUVER_NAMES` order).
+Each figure: accuracy, per-class recall (NaN for a class without test rows), the confusion
+matrix (rows: label, columns: network, :data:`~bvr_nodes.core.tactics.maneuvers.MANEUVER_NAMES` order)
+and the posterior's calibration (:func:`calibration`: reliability bins of the top probability,
+ECE, NLL). The label is the dataset's ``expert_maneuver`` column: the expert rules for a
+``bvr-make-dataset`` dataset, the learnt teacher for a ``bvr-improve-tactics`` one (whose test
+rows come from rounds against opponents outside the training set).
 
 Outputs ``<out>.bif``, ``<out>.xmlbif``, ``<out>.json`` and the runtime tables ``<out>.npz``
 (what ``tactics_node`` loads; default ``--out`` is the shipped ``bvr_nodes/models/tactics``);
@@ -75,16 +79,59 @@ def without_track(evidence: Hard) -> Hard:
     return {v: (None if v in fuzzy.SCORE_VARIABLES else s) for v, s in evidence.items()}
 
 
+#: Equal-width bins of the top posterior probability in the reliability diagram.
+CALIBRATION_BINS = 10
+
+
+def calibration(top_p: np.ndarray, correct: np.ndarray, true_p: np.ndarray,
+                bins: int = CALIBRATION_BINS) -> dict[str, Any]:
+    """Reliability of the argmax: per bin of its probability, the mean probability against how
+    often it was the label; the expected calibration error (ECE, bin-size weighted |gap|), the
+    mean negative log-likelihood of the label and the Brier-style mean top probability.
+
+    | key | meaning |
+    | --- | --- |
+    | bins | ``[lo, hi, n, mean top probability, accuracy]`` per non-empty bin |
+    | ece | Σ n_b / n · abs(accuracy_b − confidence_b) |
+    | nll | mean −ln P(label) (P floored at 1e-12) |
+    | mean_confidence, accuracy | over all rows |
+    """
+    n = len(top_p)
+    if n == 0:
+        return {"bins": [], "ece": None, "nll": None, "mean_confidence": None, "accuracy": None}
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    idx = np.clip(np.digitize(top_p, edges[1:-1], right=True), 0, bins - 1)
+    rows, ece = [], 0.0
+    for b in range(bins):
+        m = idx == b
+        k = int(m.sum())
+        if not k:
+            continue
+        conf, acc = float(top_p[m].mean()), float(correct[m].mean())
+        ece += k / n * abs(acc - conf)
+        rows.append([round(float(edges[b]), 2), round(float(edges[b + 1]), 2), k,
+                     round(conf, 4), round(acc, 4)])
+    return {"bins": rows, "ece": round(ece, 4),
+            "nll": round(float(-np.log(np.maximum(true_p, 1e-12)).mean()), 4),
+            "mean_confidence": round(float(top_p.mean()), 4),
+            "accuracy": round(float(correct.mean()), 4)}
+
+
 def score(selector: TacticSelector, evidence: Sequence[tuple[Hard, Soft | None]],
           labels: Sequence[str]) -> dict[str, Any]:
-    """Accuracy, per-class recall (``None`` without support: JSON has no NaN) and the
-    confusion matrix (rows: true, columns: predicted)."""
+    """Accuracy, per-class recall (``None`` without support: JSON has no NaN), the confusion
+    matrix (rows: true, columns: predicted) and the posterior's :func:`calibration`."""
     n = len(MANEUVER_NAMES)
     pos = {m: i for i, m in enumerate(MANEUVER_NAMES)}
     confusion = np.zeros((n, n), dtype=int)
-    for (hard, virtual), label in zip(evidence, labels):
-        pred = selector.predict(hard, virtual)
-        confusion[pos[label], pos[pred.value]] += 1
+    top, true_p = np.zeros(len(labels)), np.zeros(len(labels))
+    correct = np.zeros(len(labels), dtype=bool)
+    for i, ((hard, virtual), label) in enumerate(zip(evidence, labels)):
+        known = {v: s for v, s in hard.items() if s is not None}
+        p = selector.posterior_array(known, virtual)
+        pred = int(np.argmax(p))  # ties: first in Table 1 order, as predict()
+        confusion[pos[label], pred] += 1
+        top[i], true_p[i], correct[i] = p[pred], p[pos[label]], pred == pos[label]
     total = int(confusion.sum())
     support = confusion.sum(axis=1)
     return {
@@ -95,6 +142,7 @@ def score(selector: TacticSelector, evidence: Sequence[tuple[Hard, Soft | None]]
         "support": {m: int(support[i]) for i, m in enumerate(MANEUVER_NAMES)},
         "confusion": confusion.tolist(),
         "labels": list(MANEUVER_NAMES),
+        "calibration": calibration(top, correct, true_p),
     }
 
 
@@ -157,6 +205,7 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
         "accuracy": {k: round(evaluation[k]["accuracy"], 4)
                      for k in ("full", "track_missing", "soft")},
         "target_accuracy": TARGET_ACCURACY,
+        "ece": {k: evaluation[k]["calibration"]["ece"] for k in ("full", "soft")},
         "evaluation": evaluation,
         "train_rows": len(train_rows), "test_rows": len(test_rows),
         "train_engagements": len({r["engagement"] for r in train_rows}),
@@ -214,6 +263,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{m} {'-' if r is None else f'{r:.3f}'} (n={ev['full']['support'][m]})"
         for m, r in ev["full"]["recall"].items()))
     print(_table(ev["full"]))
+    for k in ("full", "soft"):
+        c = ev[k]["calibration"]
+        print(f"calibration {k}: ECE {c['ece']}, mean top probability {c['mean_confidence']}, "
+              f"NLL {c['nll']}")
     print(f"round trip max |dP|: {meta['round_trip_max_abs_diff']}")
     print(f"saved {args.out}.bif / .xmlbif / .json / .npz")
     if ev["full"]["accuracy"] < TARGET_ACCURACY:

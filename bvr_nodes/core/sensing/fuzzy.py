@@ -16,9 +16,9 @@ memberships are about 0.5 (σ ≈ half the centre spacing / 1.18).
 
 | variable | meaning | set | shape | centre c | σ | hard boundary (physical) |
 | --- | --- | --- | --- | --- | --- | --- |
-| S_A | Δφ / 180° | P | right shoulder | +1.0 | 0.4 | S_A > +0.5 (Δφ > +90°) |
+| S_A | angle advantage (situation) | P | right shoulder | +1.0 | 0.4 | S_A > +0.5 (offensive: abs φA + abs φT < 90°) |
 | | | Z | Gaussian | 0.0 | 0.4 | |
-| | | N | left shoulder | −1.0 | 0.4 | S_A < −0.5 (Δφ < −90°) |
+| | | N | left shoulder | −1.0 | 0.4 | S_A < −0.5 (defensive: abs φA + abs φT > 270°) |
 | S_H | ΔH / 10 km | P | right shoulder | +0.2 | 0.08 | S_H > +0.1 (target ≥ 1000 m above) |
 | | | Z | Gaussian | 0.0 | 0.08 | |
 | | | N | left shoulder | −0.2 | 0.08 | S_H < −0.1 (target ≥ 1000 m below) |
@@ -31,7 +31,7 @@ memberships are about 0.5 (σ ≈ half the centre spacing / 1.18).
 Why these centres: the paper gives none. |ΔH| and |VT − VA| rarely exceed 3 km and 100 m/s, so
 centres at ±1 would leave everything "Z"; the boundaries are set where the tactic changes
 (1000 m of height, Mach 0.1 of speed, 40 km ≈ the AIM-120-class launch range at medium
-altitude, a 90° heading difference).
+altitude, a quarter of the angle-advantage span).
 
 Binary signals W, S, G, F, L (the paper's list "W, S, G, V, F" has V for L):
 
@@ -48,6 +48,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from bvr_nodes.core.sensing.situation import Situation
+
+#: What S_A is (:func:`bvr_nodes.core.sensing.situation.angle_advantage`), recorded with a network.
+S_A_DEFINITION = "angle_advantage"
 
 #: Network variables in canonical order: the four scores, then the five binaries.
 SCORE_VARIABLES: tuple[str, ...] = ("S_A", "S_H", "S_V", "S_D")
@@ -172,4 +175,8 @@ def parameters() -> dict[str, list[dict[str, float | str | int]]]:
     for v in BINARY_VARIABLES:
         out[v] = [{"state": YES, "shape": "triangle", "peak": 1.0},
                   {"state": NO, "shape": "triangle", "peak": 0.0}]
+    # What each score measures is part of the partition: a network fitted when S_A was the
+    # relative heading Δφ / 180° has the same sets but must not load (it would read aspect
+    # as heading difference).
+    out["S_A"] = [{**d, "score": S_A_DEFINITION} for d in out["S_A"]]
     return out

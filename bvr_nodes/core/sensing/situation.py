@@ -19,7 +19,7 @@ horizontal velocity vector; all angles compass-style, clockwise positive):
 | S_D | ``s_d`` | - | clip(ΔD / 100 km) ∈ [0, 1] |
 | S_H | ``s_h`` | - | clip(ΔH / 10 000 m) |
 | S_V | ``s_v`` | - | clip((VT − VA) / 340 m/s) |
-| S_A | ``s_a`` | - | clip(Δφ / 180°) |
+| S_A | ``s_a`` | - | angle advantage 1 − (abs φA + abs φT) / 180° ∈ [−1, 1] (deviation, below) |
 | W | ``w_missile_warning`` | 0/1 | missile-warning receiver: an opponent seeker is active on us |
 | S | ``s_radar_track`` | 0/1 | own radar holds a track of the opponent |
 | G | ``g_datalink_guidance`` | 0/1 | own missile in flight needs midcourse support |
@@ -45,8 +45,15 @@ Reading of the paper (section 2.2 and Fig. 3) and deviations:
   velocity to the red→blue line of sight, signed in [−180°, 180°] as the text says. With the
   paper's formula Δφ = φT − φA (wrapped) the LOS cancels and Δφ = wrap(psi_A − psi_T): the
   relative heading, which is what the text calls Δφ ("the relative heading angle ... expressed
-  by Δφ"). S_A is therefore ≈ 0 for parallel tracks and ±1 for opposite tracks. The wrap is
-  the paper's three-case formula, applied once (φT − φA lies in (−2π, 2π)).
+  by Δφ"). The wrap is the paper's three-case formula, applied once (φT − φA lies in
+  (−2π, 2π)); ``delta_phi_rad`` keeps it.
+- **S_A is the angle advantage, not Δφ / 180° (deviation).** Because the LOS cancels, Δφ cannot
+  tell who is behind whom: a tail chase and being chased give the same Δφ = 0, and the network
+  could not tell an attack from a defence. S_A = 1 − (|φA| + |φT|) / π uses both angles of
+  Fig. 3 (antenna train |φA|: own nose off the LOS; aspect |φT|: the target's velocity off the
+  LOS, 0 when it flies away from us): +1 in the target's rear hemisphere pointing at it
+  (offensive), 0 head-on or both cold, −1 with the target behind us pointing at us
+  (defensive). Same range and fuzzy sets as before (P > 0.5: offensive, N < −0.5: defensive).
 - ``S_D = ΔD / 100`` has no unit in the paper; ΔD is read in km so that 100 km → 1 (a BVR
   scale; with metres every BVR range would saturate at 1).
 - ΔH sign: target minus own, the same order as the paper's S_V = (VT − VA) / 340.
@@ -127,6 +134,12 @@ def paper_wrap_deg(delta_deg: float) -> float:
     return delta_deg
 
 
+def angle_advantage(phi_a_rad: float, phi_t_rad: float) -> float:
+    """S_A = 1 − (|φA| + |φT|) / π (module docstring): +1 offensive, −1 defensive, NaN if
+    either angle is unknown."""
+    return 1.0 - (abs(phi_a_rad) + abs(phi_t_rad)) / math.pi
+
+
 def _clip(x: float) -> float:
     # NaN passes through: min/max would silently turn it into a bound.
     return x if math.isnan(x) else min(1.0, max(-1.0, x))
@@ -185,7 +198,7 @@ def assess(own: AircraftState, report: SensorReport) -> Situation:
         s_d=_clip(delta_d / DISTANCE_SCALE_M),
         s_h=_clip(delta_h / ALTITUDE_SCALE_M),
         s_v=_clip((v_t - v_a) / SPEED_SCALE_MPS),
-        s_a=_clip(delta_phi / math.pi),
+        s_a=_clip(angle_advantage(phi_a, phi_t)),
         w_missile_warning=bool(report.mwr_warning),
         s_radar_track=bool(report.radar_track),
         g_datalink_guidance=bool(report.datalink_active),

@@ -31,8 +31,9 @@ Why, rule by rule:
 7. No track: search; the S pattern about P_az sweeps a wider radar sector while it advances
    to the penetration point (so at the start of an engagement it heads for the point).
 
-S_A and S_V are left out on purpose: the relative heading alone does not say who is behind
-whom, and a speed difference changes no choice among these six maneuvers. They stay in the
+S_A and S_V are left out on purpose: these are the hand rules of a pilot who does not weigh
+aspect (S_A, the angle advantage) or a speed difference, the baseline the learned teacher
+(:mod:`bvr_nodes.training.improve_tactics`) has to beat. They stay in the
 network as evidence (the paper's topology), where the fit learns that they do not matter.
 An unknown S_D with a track counts as far (rule 5): a missing range must not look like a shot.
 """

@@ -1,0 +1,541 @@
+"""``bvr-improve-tactics``: a tactic teacher stronger than the hand rules, learnt from outcomes.
+
+The expert rules (:mod:`~bvr_nodes.core.tactics.expert`) label the first dataset; a network
+fitted to them can only copy them. This command improves the *teacher* by outcome-driven
+iteration, and fits the paper's network (same structure, Bayesian Dirichlet estimation by
+:func:`bvr_nodes.training.train_tactics.train`) to what the teacher became:
+
+| step | what |
+| --- | --- |
+| 0 | teacher T₀ = the expert rules; network N₀ = ``--start`` (the network fitted to the expert dataset) |
+| 1 | fly ``--rounds`` random-geometry rounds (worker processes, or Ray with ``--ray``): the learner seat flies N_i and *explores*: at a decision, with probability ``--epsilon`` it flies a random other maneuver for ``--hold-s`` |
+| 2 | every second of the learner's flight is a sample: its teacher key (below), the maneuver flown, and the return G = ±0.5^((t_end − t) / ``--half-life-s``) of the round's outcome (+ won, − lost or crashed or left the area, 0 draw) |
+| 3 | Q(key, maneuver) = mean return, over rounds; T_i+1(key) = the maneuver of highest Q where it beats T_i(key) by more than ``--z`` standard errors, both seen in ≥ ``--min-rounds`` rounds; elsewhere T_i+1 = T_i |
+| 4 | relabel every sample of all iterations with T_i+1 and fit N_i+1 on them |
+
+The teacher key is the network's nine hard states **plus one thing the network does not see**:
+whether the track is inside the no-escape range R_ne of the launch-zone table
+(:func:`~bvr_nodes.core.tactics.doctrines.shot_ranges_m`). The teacher can therefore learn to
+hold its fire until R_ne, and the network's posterior for a configuration is a real
+distribution: how often the teacher chose each maneuver when the network saw that evidence
+(its calibration is measured on held-out rows, ``bvr-train-tactics``).
+
+Opponents of the learner (``--opponents``, cycled over the rounds): ``expert``, ``aggressive``
+and ``self`` (N_i, greedy) by default. ``disciplined`` and ``defensive`` are held out: after the
+last iteration ``--holdout-rounds`` rounds per held-out opponent are flown by the final network
+(greedy) and become the dataset's **test** split, labelled by the final teacher.
+
+Outputs (``--out DIR``):
+
+| path | content |
+| --- | --- |
+| ``iter_<i>/network.*`` | N_i+1 (``.bif``, ``.xmlbif``, ``.npz``, ``.json``) |
+| ``iter_<i>/rounds.json.gz``, ``holdout_rounds.json.gz`` | every round's samples: a rerun with the same settings reads them back instead of flying (resume) |
+| ``iter_<i>/report.json`` | the learner's W/D/L per opponent in the rounds of iteration i, the teacher's changes (key, old → new, Q and standard errors) |
+| ``teacher.json`` | the final teacher table: key → maneuver, where it differs from the expert |
+| ``dataset/dataset.csv``, ``dataset/dataset.json`` | the final dataset in ``bvr-make-dataset``'s format, label column ``expert_maneuver`` = the teacher's label; fit the shipped network from it with ``bvr-train-tactics --dataset DIR/dataset`` |
+
+Usage: ``bvr-improve-tactics [--start bvr_nodes/models/tactics.bif] [--iterations 3]
+[--rounds 300] [--workers 2] [--ray ADDRESS] [--out runs/improve_tactics]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import functools
+import gzip
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from collections import Counter, defaultdict
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bvr_nodes.core.common.config import ConfigError, Scenario, load_scenario
+from bvr_nodes.core.sensing import fuzzy
+from bvr_nodes.core.sensing.situation import Situation
+from bvr_nodes.core.simulation.geometry import random_scenario
+from bvr_nodes.core.simulation.runner import TacticalPilot, make_controller, run_engagement
+from bvr_nodes.core.tactics import doctrines, expert
+from bvr_nodes.core.tactics.doctrines import DoctrineConfig, keep_in_radius_m
+from bvr_nodes.core.tactics.maneuvers import MANEUVERS, Maneuver, setpoint
+from bvr_nodes.core.tactics.tactic_tables import TacticTables
+from bvr_nodes.core.tactics.tactics import NS_PER_S, Decision, Tactician
+from bvr_nodes.models import default_actor_path, model_path
+from bvr_nodes.training import dataset as ds
+from bvr_nodes.training.parallel import map_jobs, single_thread_torch
+
+TRAIN_OPPONENTS: tuple[str, ...] = ("expert", "aggressive", "self")
+HOLDOUT_OPPONENTS: tuple[str, ...] = ("disciplined", "defensive")
+OPPONENTS: tuple[str, ...] = ("expert", "self", *doctrines.DOCTRINES)
+#: Extra column of the teacher's dataset: the key feature the network does not see.
+EXTRA_COLUMNS: tuple[str, ...] = ("inside_r_ne", "return")
+
+
+# --------------------------------------------------------------------------- teacher key
+
+def inside_no_escape(situation: Situation) -> bool:
+    """Track inside own R_ne now (the launch-zone table, own altitude and speed, its aspect)."""
+    _r_max, r_ne = doctrines.shot_ranges_m(situation)
+    return bool(math.isfinite(r_ne) and situation.delta_d_m <= r_ne)
+
+
+def teacher_key(states: Mapping[str, str | None], inside_r_ne: bool) -> str:
+    """``S_A|S_H|S_V|S_D|W|S|G|F|L|E``: the nine hard states (empty = unknown) and E = 1
+    inside R_ne."""
+    return "|".join([*(states.get(v) or "" for v in fuzzy.VARIABLES), "1" if inside_r_ne else "0"])
+
+
+def key_states(key: str) -> dict[str, str | None]:
+    """The nine hard states of a teacher key (``None`` = unknown)."""
+    parts = key.split("|")
+    return {v: (parts[i] or None) for i, v in enumerate(fuzzy.VARIABLES)}
+
+
+def expert_label(key: str) -> str:
+    """T₀: the expert's maneuver for a key (it ignores the R_ne flag)."""
+    return expert.maneuver_from_states(key_states(key)).value
+
+
+# --------------------------------------------------------------------------- exploring seat
+
+class ExploringTactician(Tactician):
+    """The ``bayes`` policy with option exploration, logging one sample per ``sample_s``.
+
+    At each decision (every ``decision_period_s``) it starts, with probability ``epsilon``, an
+    option: a uniformly drawn maneuver other than the one flown, held for ``hold_s`` whatever
+    the gate says (Tail Escape included: whether it pays is what is being measured). Samples
+    are taken only while the network decides (not while out of missiles, when the disengage
+    flies): ``(key, maneuver flown, time_s, exploring, dataset row)``.
+    """
+
+    def __init__(self, selector: TacticTables, *, epsilon: float, hold_s: float, seed: int,
+                 sample_s: float = 1.0, **kwargs: Any) -> None:
+        super().__init__("bayes", selector, **kwargs)
+        self.epsilon, self.hold_ns = float(epsilon), round(hold_s * NS_PER_S)
+        self.sample_ns = round(sample_s * NS_PER_S)
+        self.rng = np.random.default_rng(seed)
+        self.samples: list[tuple[str, str, float, bool, dict[str, str]]] = []
+        self._option: tuple[Maneuver, int] | None = None
+        self._next_check_ns = self._next_sample_ns = -1
+        self._flown: Maneuver | None = None
+
+    def reset(self) -> None:
+        super().reset()
+        self._option, self._flown = None, None
+        self._next_check_ns = self._next_sample_ns = -1
+
+    def decide(self, situation: Situation, stamp_ns: int) -> Decision:
+        d = super().decide(situation, stamp_ns)
+        empty = self._disengages(situation)
+        if self._option is not None and (stamp_ns >= self._option[1] or empty):
+            self._option = None
+        if self._option is None and not empty and stamp_ns >= self._next_check_ns:
+            self._next_check_ns = stamp_ns + self.gate.period_ns
+            if self.rng.random() < self.epsilon:
+                others = [m for m in MANEUVERS if m is not d.maneuver]
+                self._option = (others[int(self.rng.integers(len(others)))],
+                                stamp_ns + self.hold_ns)
+        if self._option is not None:
+            m = self._option[0]
+            d = Decision(m, "explore", m is not self._flown, d.posterior,
+                         setpoint(m, situation, self.config))
+        self._flown = d.maneuver
+        if not empty and stamp_ns >= self._next_sample_ns:
+            self._next_sample_ns = stamp_ns + self.sample_ns
+            row = ds.situation_row(situation)
+            states = {v: (row[v] or None) for v in fuzzy.VARIABLES}
+            e = inside_no_escape(situation)
+            row["inside_r_ne"] = "1" if e else "0"
+            self.samples.append((teacher_key(states, e), d.maneuver.value, situation.time_s,
+                                 self._option is not None, row))
+        return d
+
+
+# --------------------------------------------------------------------------- rounds
+
+@dataclass(frozen=True)
+class RoundJob:
+    """One round of an iteration (picklable: it travels to the workers).
+
+    | field | meaning |
+    | --- | --- |
+    | index | round id, unique over the run (the dataset's ``engagement``) |
+    | seed | geometry and scenario seed (:func:`~bvr_nodes.core.simulation.geometry.random_scenario`) |
+    | learner | the learner's colour (``red`` / ``blue``) |
+    | opponent | :data:`OPPONENTS` entry; ``self`` = the learner's network, greedy |
+    | network | the learner's network (``.bif`` with its ``.npz``, or the ``.npz``) |
+    | epsilon, hold_s | exploration (0: greedy, the held-out rounds) |
+    | base, max_time_s, actor_model | scenario, time limit, actor |
+    """
+
+    index: int
+    seed: int
+    learner: str
+    opponent: str
+    network: str
+    epsilon: float
+    hold_s: float
+    base: Scenario
+    max_time_s: float
+    actor_model: str
+
+
+@functools.cache
+def _tables(path: str) -> TacticTables:
+    return TacticTables.load(path)
+
+
+@functools.cache
+def _controller(path: str):
+    return make_controller("actor", path)  # stateless MLP: one per process serves both seats
+
+
+def play(job: RoundJob) -> dict[str, Any]:
+    """Fly one round; the learner's samples and the outcome from its side."""
+    single_thread_torch()
+    scenario, _drawn = random_scenario(job.base, job.seed)
+    scenario = dataclasses.replace(scenario, max_time_s=job.max_time_s)
+    area = DoctrineConfig(area_radius_m=keep_in_radius_m(scenario.rules))
+    learner = ExploringTactician(_tables(job.network), epsilon=job.epsilon, hold_s=job.hold_s,
+                                 seed=job.seed * 7919 + job.index, doctrine_config=area,
+                                 disengage_when_empty=True)
+    if job.opponent == "self":
+        other = Tactician("bayes", _tables(job.network), doctrine_config=area,
+                          disengage_when_empty=True)
+    else:
+        other = Tactician(job.opponent, doctrine_config=area, disengage_when_empty=True)
+    opp_colour = "blue" if job.learner == "red" else "red"
+    ctrl = _controller(job.actor_model)
+    result = run_engagement(scenario, {job.learner: TacticalPilot(learner, ctrl),
+                                       opp_colour: TacticalPilot(other, ctrl)})
+    coalition = {a.name: a.coalition for a in scenario.aircraft}
+    verdict = (result.outcome or {}).get(coalition[job.learner], "draw")
+    return {"index": job.index, "seed": job.seed, "opponent": job.opponent,
+            "learner": job.learner, "verdict": verdict, "end_time_s": result.sim_time_s,
+            "status": dict(result.status), "samples": learner.samples}
+
+
+SIGN = {"win": 1.0, "loss": -1.0, "draw": 0.0}
+
+
+def returns(round_result: Mapping[str, Any], half_life_s: float) -> list[float]:
+    """G of each sample: the outcome's sign, discounted by the time to the round's end."""
+    s, t_end = SIGN[round_result["verdict"]], float(round_result["end_time_s"])
+    return [s * 0.5 ** ((t_end - t) / half_life_s) for _k, _m, t, _x, _r in round_result["samples"]]
+
+
+# --------------------------------------------------------------------------- teacher update
+
+@dataclass(frozen=True)
+class QStat:
+    """Return of one (key, maneuver) over the rounds it was flown in."""
+
+    mean: float
+    se: float
+    rounds: int
+    samples: int
+
+
+def q_stats(results: Sequence[Mapping[str, Any]], half_life_s: float
+            ) -> dict[str, dict[str, QStat]]:
+    """key → maneuver → :class:`QStat`; the per-round mean return is the unit (samples of one
+    round are not independent)."""
+    per: dict[tuple[str, str], list[float]] = defaultdict(list)
+    counts: Counter = Counter()
+    for r in results:
+        by_round: dict[tuple[str, str], list[float]] = defaultdict(list)
+        for (key, m, _t, _x, _row), g in zip(r["samples"], returns(r, half_life_s)):
+            by_round[(key, m)].append(g)
+        for km, gs in by_round.items():
+            per[km].append(float(np.mean(gs)))
+            counts[km] += len(gs)
+    out: dict[str, dict[str, QStat]] = defaultdict(dict)
+    for (key, m), means in per.items():
+        n = len(means)
+        se = float(np.std(means, ddof=1) / math.sqrt(n)) if n > 1 else math.inf
+        out[key][m] = QStat(float(np.mean(means)), se, n, counts[(key, m)])
+    return dict(out)
+
+
+def improve_teacher(teacher: Mapping[str, str], stats: Mapping[str, Mapping[str, QStat]],
+                    min_rounds: int, z: float) -> tuple[dict[str, str], list[dict[str, Any]]]:
+    """T_i+1 from T_i (``teacher``: key → maneuver where it differs from the expert) and the
+    iteration's Q statistics (module table, step 3); returns it and the changes made."""
+    new = dict(teacher)
+    changes = []
+    for key, per_m in sorted(stats.items()):
+        inc = teacher.get(key, expert_label(key))
+        seen = {m: q for m, q in per_m.items() if q.rounds >= min_rounds}
+        if inc not in seen or len(seen) < 2:
+            continue
+        best = max(seen, key=lambda m: seen[m].mean)
+        qb, qi = seen[best], seen[inc]
+        if best != inc and qb.mean - qi.mean > z * math.hypot(qb.se, qi.se):
+            new[key] = best
+            changes.append({"key": key, "from": inc, "to": best,
+                            "q": {m: round(q.mean, 4) for m, q in per_m.items()},
+                            "se": {m: round(q.se, 4) for m, q in per_m.items()},
+                            "rounds": {m: q.rounds for m, q in per_m.items()}})
+    return {k: v for k, v in new.items() if v != expert_label(k)}, changes
+
+
+def teacher_label(teacher: Mapping[str, str], key: str) -> str:
+    """T(key): the learned override, else the expert."""
+    return teacher.get(key, expert_label(key))
+
+
+# --------------------------------------------------------------------------- dataset
+
+DATASET_COLUMNS: tuple[str, ...] = (*ds.COLUMNS, *EXTRA_COLUMNS)
+
+
+def write_dataset(out_dir: Path, train: Sequence[Mapping[str, Any]],
+                  test: Sequence[Mapping[str, Any]], teacher: Mapping[str, str],
+                  half_life_s: float, sidecar: Mapping[str, Any]) -> dict[str, Any]:
+    """The rounds' samples as a ``bvr-make-dataset`` dataset labelled by ``teacher``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_path = out_dir / "dataset.csv"
+    counts: dict[str, Counter] = {"train": Counter(), "test": Counter()}
+    with open(csv_path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=DATASET_COLUMNS)
+        writer.writeheader()
+        for part, results in (("train", train), ("test", test)):
+            for r in results:
+                for (key, m, t, _x, row), g in zip(r["samples"], returns(r, half_life_s)):
+                    label = teacher_label(teacher, key)
+                    counts[part][label] += 1
+                    writer.writerow({**row, "engagement": str(r["index"]), "split": part,
+                                     "side": r["learner"], "coalition": r["learner"],
+                                     "step": str(round(t / 0.2)), "time_s": f"{t:.1f}",
+                                     "expert_rule": "0", "expert_maneuver": label,
+                                     "flown_maneuver": m, "return": f"{g:.6g}"})
+    doc = {**sidecar, "format": ds.FORMAT, "version": ds.VERSION, "csv": csv_path.name,
+           "csv_sha256": ds._sha256(csv_path), "columns": list(DATASET_COLUMNS),
+           "labeller": "outcome_teacher",
+           "rows": {p: int(sum(c.values())) for p, c in counts.items()},
+           "maneuvers": {p: dict(sorted(c.items())) for p, c in counts.items()},
+           "split": {"train": sorted(r["index"] for r in train),
+                     "test": sorted(r["index"] for r in test)}}
+    (out_dir / "dataset.json").write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n",
+                                          encoding="utf-8")
+    return doc
+
+
+# --------------------------------------------------------------------------- iterations
+
+def record(results: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, int]]:
+    """The learner's W/D/L per opponent."""
+    out: dict[str, Counter] = defaultdict(Counter)
+    for r in results:
+        out[r["opponent"]][r["verdict"]] += 1
+    return {o: {v: int(c.get(v, 0)) for v in ("win", "draw", "loss")} for o, c in sorted(out.items())}
+
+
+def _jobs(first_index: int, n: int, seed: int, opponents: Sequence[str], network: str,
+          epsilon: float, hold_s: float, base: Scenario, max_time_s: float,
+          actor_model: str) -> list[RoundJob]:
+    # Pairs of rounds share a geometry with the colours swapped, as in the tournament.
+    return [RoundJob(first_index + g, seed + g // 2, "red" if g % 2 == 0 else "blue",
+                     opponents[(g // 2) % len(opponents)], network, epsilon, hold_s, base,
+                     max_time_s, actor_model) for g in range(n)]
+
+
+def _bar(total: int, desc: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="round", file=sys.stderr, leave=False)
+
+
+def _fly(jobs: Sequence[RoundJob], workers: int, ray: str | None, desc: str,
+         progress: bool) -> list[dict[str, Any]]:
+    bar = _bar(len(jobs), desc) if progress else None
+    try:
+        return map_jobs(play, jobs, workers, ray, lambda _r: bar.update(1) if bar else None)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], settings: Mapping[str, Any],
+                   workers: int, ray: str | None, desc: str,
+                   progress: bool) -> list[dict[str, Any]]:
+    """The rounds of ``jobs``: read back from ``cache`` when an earlier run of the same
+    settings flew them (a rerun resumes after the last finished iteration), else flown and
+    written there."""
+    key = {k: v for k, v in settings.items() if k != "command"}
+    key["jobs"] = [(j.index, j.seed, j.learner, j.opponent, j.network, j.epsilon) for j in jobs]
+    if cache.is_file():
+        try:
+            with gzip.open(cache, "rt", encoding="utf-8") as fh:
+                doc = json.load(fh)
+            if doc.get("key") == json.loads(json.dumps(key)):
+                return [{**r, "samples": [tuple(x) for x in r["samples"]]}
+                        for r in doc["results"]]
+        except (OSError, ValueError, KeyError):
+            pass  # unreadable or partial: fly again
+    results = _fly(jobs, workers, ray, desc, progress)
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    tmp = cache.with_suffix(".tmp")
+    with gzip.open(tmp, "wt", encoding="utf-8") as fh:
+        json.dump({"key": key, "results": results}, fh)
+    os.replace(tmp, cache)
+    return results
+
+
+def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
+            holdout_rounds: int = 50, opponents: Sequence[str] = TRAIN_OPPONENTS,
+            holdout: Sequence[str] = HOLDOUT_OPPONENTS, epsilon: float = 0.08,
+            hold_s: float = 10.0, half_life_s: float = 90.0, min_rounds: int = 8,
+            z: float = 1.0, seed: int = 10_000, workers: int = 2, ray: str | None = None,
+            max_time_s: float = 600.0, scenario: str | None = None,
+            actor_model: str | None = None, progress: bool = False,
+            command: str = "") -> dict[str, Any]:
+    """Run the iterations of the module table; returns the summary written to ``summary.json``."""
+    from bvr_nodes.training.train_tactics import train  # pgmpy: only here
+
+    for flag, value, lo, hi in (("--iterations", iterations, 1, 50), ("--rounds", rounds, 2, 100_000),
+                                ("--holdout-rounds", holdout_rounds, 2, 100_000),
+                                ("--epsilon", epsilon, 0.0, 1.0), ("--hold-s", hold_s, 0.2, 600.0),
+                                ("--half-life-s", half_life_s, 1.0, 3600.0),
+                                ("--min-rounds", min_rounds, 2, 100_000), ("--z", z, 0.0, 10.0),
+                                ("--workers", workers, 1, 256)):
+        if not lo <= value <= hi:
+            raise ConfigError(f"{flag}: {value} is out of range [{lo}, {hi}]")
+    for o in (*opponents, *holdout):
+        if o not in OPPONENTS:
+            raise ConfigError(f"opponent {o!r} is not one of {OPPONENTS}")
+    if not os.path.isfile(start):
+        raise ConfigError(f"--start: no network at {start}")
+    actor_model = actor_model or default_actor_path()
+    if scenario is None:
+        from bvr_nodes.nodes import share_path  # the share-folder lookup; imports no rclpy
+
+        base = load_scenario(share_path("config", "scenario_default.yaml"))
+    else:
+        base = load_scenario(scenario)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    network, teacher = str(start), {}
+    every: list[dict[str, Any]] = []
+    history = []
+    settings = {"command": command, "start": str(start), "opponents": list(opponents),
+                "holdout": list(holdout), "epsilon": epsilon, "hold_s": hold_s,
+                "half_life_s": half_life_s, "min_rounds": min_rounds, "z": z, "seed": seed,
+                "rounds": rounds, "iterations": iterations, "holdout_rounds": holdout_rounds,
+                "max_time_s": max_time_s, "actor_model": actor_model,
+                "scenario": scenario or "config/scenario_default.yaml (package default)"}
+    for i in range(iterations):
+        jobs = _jobs(len(every), rounds, seed + i * rounds, opponents, network, epsilon,
+                     hold_s, base, max_time_s, actor_model)
+        ti = time.perf_counter()
+        results = _resume_or_fly(out / f"iter_{i}" / "rounds.json.gz", jobs, settings, workers,
+                                 ray, f"iteration {i}", progress)
+        every.extend(results)
+        stats = q_stats(results, half_life_s)
+        teacher, changes = improve_teacher(teacher, stats, min_rounds, z)
+        it_dir = out / f"iter_{i}"
+        # The iteration's fit: every sample so far; a by-round fifth as its test split.
+        test = [r for r in every if r["index"] % 5 == 0]
+        train_part = [r for r in every if r["index"] % 5 != 0]
+        write_dataset(it_dir / "dataset", train_part, test, teacher, half_life_s,
+                      {"settings": settings, "iteration": i})
+        train(it_dir / "dataset", it_dir / "network", command=command)
+        network = str(it_dir / "network.bif")
+        rep = {"iteration": i, "record": record(results), "changes": changes,
+               "teacher_overrides": len(teacher), "keys_seen": len(stats),
+               "samples": sum(len(r["samples"]) for r in results),
+               "wall_time_s": round(time.perf_counter() - ti, 1)}
+        (it_dir / "report.json").write_text(json.dumps(rep, indent=1) + "\n", encoding="utf-8")
+        history.append({k: rep[k] for k in ("iteration", "record", "teacher_overrides",
+                                            "keys_seen", "samples", "wall_time_s")}
+                       | {"changes": len(changes)})
+        if progress:
+            print(f"iteration {i}: {rep['record']}, {len(changes)} teacher changes, "
+                  f"{len(teacher)} overrides", file=sys.stderr, flush=True)
+    hold_jobs = []
+    for k, opp in enumerate(holdout):
+        hold_jobs += _jobs(len(every) + len(hold_jobs), holdout_rounds,
+                           seed + 500_000 + k * holdout_rounds, [opp], network, 0.0, hold_s,
+                           base, max_time_s, actor_model)
+    held = _resume_or_fly(out / "holdout_rounds.json.gz", hold_jobs, settings, workers, ray,
+                          "held-out rounds", progress)
+    summary = {"settings": settings, "iterations": history, "holdout_record": record(held),
+               "teacher_overrides": len(teacher), "wall_time_s": round(time.perf_counter() - t0, 1)}
+    write_dataset(out / "dataset", every, held, teacher, half_life_s,
+                  {"settings": settings, "summary": summary})
+    (out / "teacher.json").write_text(json.dumps(
+        {"format": "bvr_nodes.tactic_teacher", "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
+         "overrides": dict(sorted(teacher.items()))}, indent=1) + "\n", encoding="utf-8")
+    shutil.copyfile(out / "dataset" / "dataset.json", out / "dataset_summary.json")
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
+    return summary
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="bvr-improve-tactics", description=__doc__.split("\n")[0],
+                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--start", default=model_path("tactics.bif"),
+                   help="network N0 the learner starts from (fitted to the expert dataset)")
+    p.add_argument("--iterations", type=int, default=3)
+    p.add_argument("--rounds", type=int, default=300, help="rounds per iteration")
+    p.add_argument("--holdout-rounds", type=int, default=50,
+                   help="greedy rounds of the final network per held-out opponent (test split)")
+    p.add_argument("--opponents", default=",".join(TRAIN_OPPONENTS),
+                   help=f"training opponents, cycled (of {','.join(OPPONENTS)})")
+    p.add_argument("--holdout", default=",".join(HOLDOUT_OPPONENTS), help="held-out opponents")
+    p.add_argument("--epsilon", type=float, default=0.08,
+                   help="probability per decision of starting an exploration option")
+    p.add_argument("--hold-s", type=float, default=10.0, help="length of an option (sim s)")
+    p.add_argument("--half-life-s", type=float, default=90.0,
+                   help="discount of the outcome by time to the round's end")
+    p.add_argument("--min-rounds", type=int, default=8,
+                   help="rounds a (key, maneuver) needs before it can change the teacher")
+    p.add_argument("--z", type=float, default=1.0,
+                   help="standard errors by which a maneuver must beat the teacher's")
+    p.add_argument("--seed", type=int, default=10_000, help="first geometry seed")
+    p.add_argument("--max-time", dest="max_time_s", type=float, default=600.0)
+    p.add_argument("--scenario", default=None, help="scenario YAML (default: the package's)")
+    p.add_argument("--actor-model", default=None, help="actor (default: shipped php_row.pt)")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--ray", default=os.environ.get("RAY_ADDRESS"),
+                   help="run the rounds as Ray tasks on this cluster ('local': start one)")
+    p.add_argument("--out", default="runs/improve_tactics")
+    p.add_argument("--no-progress", action="store_true")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        summary = improve(
+            args.out, args.start, args.iterations, args.rounds, args.holdout_rounds,
+            [o for o in args.opponents.split(",") if o], [o for o in args.holdout.split(",") if o],
+            args.epsilon, args.hold_s, args.half_life_s, args.min_rounds, args.z, args.seed,
+            args.workers, args.ray, args.max_time_s, args.scenario, args.actor_model,
+            not args.no_progress, "bvr-improve-tactics " + " ".join(sys.argv[1:] if argv is None
+                                                                    else argv))
+    except (ConfigError, ValueError) as exc:
+        print(f"bvr-improve-tactics: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        print(f"bvr-improve-tactics: --ray needs Ray ({exc}); pip install -r requirements-ray.txt",
+              file=sys.stderr)
+        return 2
+    print(json.dumps({k: summary[k] for k in ("iterations", "holdout_record", "wall_time_s")},
+                     indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -28,6 +28,7 @@ TOOLS = {
     "bvr-repair-bag": "bvr_nodes.bag_repair:main",
     "bvr-tournament": "bvr_nodes.analysis.tournament:main",
     "bvr-launch-zones": "bvr_nodes.analysis.launch_zones:main",
+    "bvr-calibration": "bvr_nodes.analysis.calibration:main",
 }
 
 

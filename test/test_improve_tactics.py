@@ -39,6 +39,11 @@ def test_returns_discount_by_time_to_the_end():
     g = it.returns(r, half_life_s=90.0)
     assert g[1] == -1.0 and g[0] == pytest.approx(-0.5)
     assert it.returns(_round(0, "draw", [(LAUNCH, "s_maneuver", 0.0)]), 90.0) == [0.0]
+    # A wasted shot costs the samples before its miss, even in a draw.
+    r = {**_round(0, "draw", [(LAUNCH, "weapon_launch", 10.0), (LAUNCH, "s_maneuver", 60.0)]),
+         "miss_times_s": [50.0]}
+    g = it.returns(r, 90.0, miss_cost=0.1)
+    assert g[0] == pytest.approx(-0.1 * 0.5 ** (40.0 / 90.0)) and g[1] == 0.0
 
 
 def test_teacher_changes_only_on_a_significant_difference():
@@ -104,3 +109,15 @@ def test_one_short_iteration_end_to_end(tmp_path):
                        min_rounds=2, workers=1, max_time_s=40.0)
     assert again["iterations"][0]["record"] == summary["iterations"][0]["record"]
     assert again["holdout_record"] == summary["holdout_record"]
+
+
+def test_reliability_diagram_of_the_shipped_network(tmp_path, capsys):
+    from bvr_nodes.analysis import calibration as cal
+
+    png = tmp_path / "rel.png"
+    assert cal.main([model_path("tactics.json"), "--out", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"evaluation": {}}')
+    assert cal.main([str(bad), "--out", str(png)]) == 2
+    assert "no calibration" in capsys.readouterr().err

@@ -42,7 +42,6 @@ import io
 import itertools
 import json
 import math
-import multiprocessing
 import os
 import sys
 import time
@@ -65,6 +64,7 @@ from bvr_nodes.core.tactics.tactic_tables import TacticTables, file_sha256, runt
 from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.core.weapons.engagement import DESTROYED, OPERATOR_ERROR, OUT_OF_AREA
 from bvr_nodes.models import default_actor_path, model_path
+from bvr_nodes.training.parallel import map_jobs, single_thread_torch
 
 SEATS: tuple[str, ...] = ("bayes", "expert", *DOCTRINES)
 FORMAT = "bvr_nodes.tournament"
@@ -189,7 +189,7 @@ def play_round(spec: RoundSpec, settings: Settings) -> tuple[dict, float, str | 
     """Fly one round: (its summary, wall seconds, the Tacview text if ``spec.acmi``)."""
     t0 = time.perf_counter()
     if settings.controller == "actor":
-        _single_thread()
+        single_thread_torch()
     scenario, drawn = random_scenario(settings.base, spec.seed)
     scenario = dataclasses.replace(scenario, max_time_s=settings.max_time_s)
     pilots = {colour: make_pilot(seat, scenario, settings) for colour, seat in spec.seats.items()}
@@ -212,14 +212,6 @@ def play_round(spec: RoundSpec, settings: Settings) -> tuple[dict, float, str | 
     return _summary(spec, result, drawn), time.perf_counter() - t0, acmi
 
 
-def _single_thread() -> None:
-    """One torch thread per process: one small MLP per step gains nothing from threads, and
-    several workers on few cores would fight over them (runner docstring)."""
-    import torch  # only where the actor flies
-
-    torch.set_num_threads(1)
-
-
 def _play_star(args: tuple[RoundSpec, Settings]) -> tuple[dict, float, str | None]:
     return play_round(*args)
 
@@ -230,21 +222,8 @@ def run_local(specs: Sequence[RoundSpec], settings: Settings, workers: int,
               progress: Callable[[], None] = lambda: None
               ) -> list[tuple[dict, float, str | None]]:
     """Every round in ``workers`` processes (in this one for 1), in ``specs`` order."""
-    if workers <= 1:
-        out = []
-        for s in specs:
-            out.append(play_round(s, settings))
-            progress()
-        return out
-    results: dict[int, tuple[dict, float, str | None]] = {}
-    # spawn: a fresh interpreter per worker, no inherited torch / JSBSim threads or state.
-    ctx = multiprocessing.get_context("spawn")
-    with ctx.Pool(workers, maxtasksperchild=None) as pool:
-        jobs = ((s, settings) for s in specs)
-        for s, res in zip(specs, pool.imap(_play_star, jobs, chunksize=1)):
-            results[s.index] = res
-            progress()
-    return [results[s.index] for s in specs]
+    return map_jobs(_play_star, [(s, settings) for s in specs], workers,
+                    progress=lambda _r: progress())
 
 
 def run_ray(specs: Sequence[RoundSpec], settings: Settings, address: str, workers: int,
@@ -252,29 +231,8 @@ def run_ray(specs: Sequence[RoundSpec], settings: Settings, address: str, worker
             ) -> list[tuple[dict, float, str | None]]:
     """Every round as a Ray task on the cluster at ``address`` (``local``: a local Ray with
     ``workers`` CPUs), in ``specs`` order. ``ImportError`` if Ray is not installed."""
-    import ray  # optional: requirements-ray.txt
-
-    started = not ray.is_initialized()
-    if started:
-        if address == "local":
-            ray.init(num_cpus=max(workers, 1), include_dashboard=False,
-                     log_to_driver=False, configure_logging=False)
-        else:
-            ray.init(address=address, log_to_driver=False, configure_logging=False)
-    try:
-        task = ray.remote(num_cpus=1)(play_round)
-        settings_ref = ray.put(settings)
-        pending = {task.remote(s, settings_ref): s.index for s in specs}
-        results: dict[int, tuple[dict, float, str | None]] = {}
-        while pending:
-            done, _ = ray.wait(list(pending), num_returns=1)
-            for ref in done:
-                results[pending.pop(ref)] = ray.get(ref)
-                progress()
-        return [results[s.index] for s in specs]
-    finally:
-        if started:
-            ray.shutdown()
+    return map_jobs(_play_star, [(s, settings) for s in specs], workers, address,
+                    progress=lambda _r: progress())
 
 
 # --------------------------------------------------------------------------- tables

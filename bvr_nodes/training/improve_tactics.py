@@ -9,7 +9,7 @@ iteration, and fits the paper's network (same structure, Bayesian Dirichlet esti
 | --- | --- |
 | 0 | teacher T₀ = the expert rules; network N₀ = ``--start`` (the network fitted to the expert dataset) |
 | 1 | fly ``--rounds`` random-geometry rounds (worker processes, or Ray with ``--ray``): the learner seat flies N_i and *explores*: at a decision, with probability ``--epsilon`` it flies a random other maneuver for ``--hold-s`` |
-| 2 | every second of the learner's flight is a sample: its teacher key (below), the maneuver flown, and the return G = ±0.5^((t_end − t) / ``--half-life-s``) of the round's outcome (+ won, − lost or crashed or left the area, 0 draw) |
+| 2 | every second of the learner's flight is a sample: its teacher key (below), the maneuver flown, and the return G = ±0.5^((t_end − t) / ``--half-life-s``) of the round's outcome (+ won, − lost or crashed or left the area, 0 draw), minus ``--miss-cost`` × 0.5^((t_miss − t) / half-life) for each of its later missiles that missed (a wasted shot costs, even in a draw) |
 | 3 | Q(key, maneuver) = mean return, over rounds; T_i+1(key) = the maneuver of highest Q where it beats T_i(key) by more than ``--z`` standard errors, both seen in ≥ ``--min-rounds`` rounds; elsewhere T_i+1 = T_i |
 | 4 | relabel every sample of all iterations with T_i+1 and fit N_i+1 on them |
 
@@ -220,18 +220,28 @@ def play(job: RoundJob) -> dict[str, Any]:
                                        opp_colour: TacticalPilot(other, ctrl)})
     coalition = {a.name: a.coalition for a in scenario.aircraft}
     verdict = (result.outcome or {}).get(coalition[job.learner], "draw")
+    misses = [float(e["time_s"]) for e in result.events
+              if e["kind"] == "miss" and e.get("aircraft") == job.learner]
     return {"index": job.index, "seed": job.seed, "opponent": job.opponent,
             "learner": job.learner, "verdict": verdict, "end_time_s": result.sim_time_s,
-            "status": dict(result.status), "samples": learner.samples}
+            "status": dict(result.status), "miss_times_s": misses, "samples": learner.samples}
 
 
 SIGN = {"win": 1.0, "loss": -1.0, "draw": 0.0}
 
 
-def returns(round_result: Mapping[str, Any], half_life_s: float) -> list[float]:
-    """G of each sample: the outcome's sign, discounted by the time to the round's end."""
+def returns(round_result: Mapping[str, Any], half_life_s: float,
+            miss_cost: float = 0.0) -> list[float]:
+    """G of each sample: the outcome's sign discounted by the time to the round's end, minus
+    ``miss_cost`` for each own missile that missed later (discounted the same way)."""
     s, t_end = SIGN[round_result["verdict"]], float(round_result["end_time_s"])
-    return [s * 0.5 ** ((t_end - t) / half_life_s) for _k, _m, t, _x, _r in round_result["samples"]]
+    misses = round_result.get("miss_times_s", ()) if miss_cost else ()
+    out = []
+    for _k, _m, t, _x, _r in round_result["samples"]:
+        g = s * 0.5 ** ((t_end - t) / half_life_s)
+        g -= miss_cost * sum(0.5 ** ((tm - t) / half_life_s) for tm in misses if tm >= t)
+        out.append(g)
+    return out
 
 
 # --------------------------------------------------------------------------- teacher update
@@ -246,7 +256,7 @@ class QStat:
     samples: int
 
 
-def q_stats(results: Sequence[Mapping[str, Any]], half_life_s: float
+def q_stats(results: Sequence[Mapping[str, Any]], half_life_s: float, miss_cost: float = 0.0
             ) -> dict[str, dict[str, QStat]]:
     """key → maneuver → :class:`QStat`; the per-round mean return is the unit (samples of one
     round are not independent)."""
@@ -254,7 +264,7 @@ def q_stats(results: Sequence[Mapping[str, Any]], half_life_s: float
     counts: Counter = Counter()
     for r in results:
         by_round: dict[tuple[str, str], list[float]] = defaultdict(list)
-        for (key, m, _t, _x, _row), g in zip(r["samples"], returns(r, half_life_s)):
+        for (key, m, _t, _x, _row), g in zip(r["samples"], returns(r, half_life_s, miss_cost)):
             by_round[(key, m)].append(g)
         for km, gs in by_round.items():
             per[km].append(float(np.mean(gs)))
@@ -301,7 +311,8 @@ DATASET_COLUMNS: tuple[str, ...] = (*ds.COLUMNS, *EXTRA_COLUMNS)
 
 def write_dataset(out_dir: Path, train: Sequence[Mapping[str, Any]],
                   test: Sequence[Mapping[str, Any]], teacher: Mapping[str, str],
-                  half_life_s: float, sidecar: Mapping[str, Any]) -> dict[str, Any]:
+                  half_life_s: float, miss_cost: float,
+                  sidecar: Mapping[str, Any]) -> dict[str, Any]:
     """The rounds' samples as a ``bvr-make-dataset`` dataset labelled by ``teacher``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "dataset.csv"
@@ -311,7 +322,8 @@ def write_dataset(out_dir: Path, train: Sequence[Mapping[str, Any]],
         writer.writeheader()
         for part, results in (("train", train), ("test", test)):
             for r in results:
-                for (key, m, t, _x, row), g in zip(r["samples"], returns(r, half_life_s)):
+                for (key, m, t, _x, row), g in zip(r["samples"],
+                                                   returns(r, half_life_s, miss_cost)):
                     label = teacher_label(teacher, key)
                     counts[part][label] += 1
                     writer.writerow({**row, "engagement": str(r["index"]), "split": part,
@@ -366,14 +378,25 @@ def _fly(jobs: Sequence[RoundJob], workers: int, ray: str | None, desc: str,
             bar.close()
 
 
+def _npz(network: str) -> Path:
+    """The runtime tables the learner flies (what a cached round depends on)."""
+    from bvr_nodes.core.tactics.tactic_tables import runtime_path
+
+    return Path(runtime_path(network))
+
+
 def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], settings: Mapping[str, Any],
                    workers: int, ray: str | None, desc: str,
                    progress: bool) -> list[dict[str, Any]]:
     """The rounds of ``jobs``: read back from ``cache`` when an earlier run of the same
     settings flew them (a rerun resumes after the last finished iteration), else flown and
     written there."""
-    key = {k: v for k, v in settings.items() if k != "command"}
-    key["jobs"] = [(j.index, j.seed, j.learner, j.opponent, j.network, j.epsilon) for j in jobs]
+    # What the rounds depend on: the jobs, the network's and the actor's content, the scenario.
+    digest = functools.cache(ds._sha256)
+    key = {"jobs": [[j.index, j.seed, j.learner, j.opponent, digest(_npz(j.network)),
+                     j.epsilon, j.hold_s, j.max_time_s, digest(Path(j.actor_model))]
+                    for j in jobs],
+           "scenario": settings["scenario"], "learner_samples": "v1"}
     if cache.is_file():
         try:
             with gzip.open(cache, "rt", encoding="utf-8") as fh:
@@ -395,7 +418,8 @@ def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], settings: Mapping[str,
 def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
             holdout_rounds: int = 50, opponents: Sequence[str] = TRAIN_OPPONENTS,
             holdout: Sequence[str] = HOLDOUT_OPPONENTS, epsilon: float = 0.08,
-            hold_s: float = 10.0, half_life_s: float = 90.0, min_rounds: int = 8,
+            hold_s: float = 10.0, half_life_s: float = 90.0, miss_cost: float = 0.1,
+            min_rounds: int = 8,
             z: float = 1.0, seed: int = 10_000, workers: int = 2, ray: str | None = None,
             max_time_s: float = 600.0, scenario: str | None = None,
             actor_model: str | None = None, progress: bool = False,
@@ -407,6 +431,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
                                 ("--holdout-rounds", holdout_rounds, 2, 100_000),
                                 ("--epsilon", epsilon, 0.0, 1.0), ("--hold-s", hold_s, 0.2, 600.0),
                                 ("--half-life-s", half_life_s, 1.0, 3600.0),
+                                ("--miss-cost", miss_cost, 0.0, 10.0),
                                 ("--min-rounds", min_rounds, 2, 100_000), ("--z", z, 0.0, 10.0),
                                 ("--workers", workers, 1, 256)):
         if not lo <= value <= hi:
@@ -431,7 +456,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
     history = []
     settings = {"command": command, "start": str(start), "opponents": list(opponents),
                 "holdout": list(holdout), "epsilon": epsilon, "hold_s": hold_s,
-                "half_life_s": half_life_s, "min_rounds": min_rounds, "z": z, "seed": seed,
+                "half_life_s": half_life_s, "miss_cost": miss_cost, "min_rounds": min_rounds, "z": z, "seed": seed,
                 "rounds": rounds, "iterations": iterations, "holdout_rounds": holdout_rounds,
                 "max_time_s": max_time_s, "actor_model": actor_model,
                 "scenario": scenario or "config/scenario_default.yaml (package default)"}
@@ -442,13 +467,13 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
         results = _resume_or_fly(out / f"iter_{i}" / "rounds.json.gz", jobs, settings, workers,
                                  ray, f"iteration {i}", progress)
         every.extend(results)
-        stats = q_stats(results, half_life_s)
+        stats = q_stats(results, half_life_s, miss_cost)
         teacher, changes = improve_teacher(teacher, stats, min_rounds, z)
         it_dir = out / f"iter_{i}"
         # The iteration's fit: every sample so far; a by-round fifth as its test split.
         test = [r for r in every if r["index"] % 5 == 0]
         train_part = [r for r in every if r["index"] % 5 != 0]
-        write_dataset(it_dir / "dataset", train_part, test, teacher, half_life_s,
+        write_dataset(it_dir / "dataset", train_part, test, teacher, half_life_s, miss_cost,
                       {"settings": settings, "iteration": i})
         train(it_dir / "dataset", it_dir / "network", command=command)
         network = str(it_dir / "network.bif")
@@ -472,7 +497,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
                           "held-out rounds", progress)
     summary = {"settings": settings, "iterations": history, "holdout_record": record(held),
                "teacher_overrides": len(teacher), "wall_time_s": round(time.perf_counter() - t0, 1)}
-    write_dataset(out / "dataset", every, held, teacher, half_life_s,
+    write_dataset(out / "dataset", every, held, teacher, half_life_s, miss_cost,
                   {"settings": settings, "summary": summary})
     (out / "teacher.json").write_text(json.dumps(
         {"format": "bvr_nodes.tactic_teacher", "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
@@ -499,6 +524,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--hold-s", type=float, default=10.0, help="length of an option (sim s)")
     p.add_argument("--half-life-s", type=float, default=90.0,
                    help="discount of the outcome by time to the round's end")
+    p.add_argument("--miss-cost", type=float, default=0.1,
+                   help="return lost per own missile that misses (a wasted shot)")
     p.add_argument("--min-rounds", type=int, default=8,
                    help="rounds a (key, maneuver) needs before it can change the teacher")
     p.add_argument("--z", type=float, default=1.0,
@@ -519,12 +546,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     try:
         summary = improve(
-            args.out, args.start, args.iterations, args.rounds, args.holdout_rounds,
-            [o for o in args.opponents.split(",") if o], [o for o in args.holdout.split(",") if o],
-            args.epsilon, args.hold_s, args.half_life_s, args.min_rounds, args.z, args.seed,
-            args.workers, args.ray, args.max_time_s, args.scenario, args.actor_model,
-            not args.no_progress, "bvr-improve-tactics " + " ".join(sys.argv[1:] if argv is None
-                                                                    else argv))
+            args.out, args.start, iterations=args.iterations, rounds=args.rounds,
+            holdout_rounds=args.holdout_rounds,
+            opponents=[o for o in args.opponents.split(",") if o],
+            holdout=[o for o in args.holdout.split(",") if o], epsilon=args.epsilon,
+            hold_s=args.hold_s, half_life_s=args.half_life_s, miss_cost=args.miss_cost,
+            min_rounds=args.min_rounds, z=args.z, seed=args.seed, workers=args.workers,
+            ray=args.ray, max_time_s=args.max_time_s, scenario=args.scenario,
+            actor_model=args.actor_model, progress=not args.no_progress,
+            command="bvr-improve-tactics " + " ".join(sys.argv[1:] if argv is None else argv))
     except (ConfigError, ValueError) as exc:
         print(f"bvr-improve-tactics: {exc}", file=sys.stderr)
         return 2

@@ -148,6 +148,12 @@ def test_out_of_missiles_disengages_instead_of_weaving() -> None:
         (d,) = _decide(policy, empty, selector=selector, disengage_when_empty=True)
         assert d.maneuver is M.TAIL_ESCAPE and d.posterior["tail_escape"] == 1.0
         assert d.setpoint.heading_rad == pytest.approx(EAST + math.pi)
+    # A network learnt with the disengage (its metadata says so) flies with it by default.
+    net.metadata["disengage_when_empty"] = True
+    (learnt,) = _decide("bayes", empty, selector=net)
+    assert learnt.maneuver is M.TAIL_ESCAPE
+    (forced_off,) = _decide("bayes", empty, selector=net, disengage_when_empty=False)
+    assert forced_off.maneuver is M.S_MANEUVER
     # A missile still under support is something to fight for: crank, not run.
     (d,) = _decide("defensive", dataclasses.replace(empty, g_datalink_guidance=True,
                                                    guided_missile_bearing_rad=EAST))

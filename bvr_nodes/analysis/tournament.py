@@ -144,7 +144,7 @@ def _network(path: str) -> TacticTables:
 def make_pilot(seat: str, scenario: Scenario, settings: Settings) -> TacticalPilot:
     """The pilot of ``seat`` in ``scenario``: its tactician and a fresh controller."""
     area = DoctrineConfig(area_radius_m=keep_in_radius_m(scenario.rules))
-    disengage = settings.disengage_when_empty
+    disengage = True if settings.disengage_when_empty else None  # None: as the network says
     if seat == "bayes":
         tactician = Tactician("bayes", _network(settings.network), doctrine_config=area,
                               disengage_when_empty=disengage)

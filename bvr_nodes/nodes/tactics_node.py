@@ -26,7 +26,7 @@ unreadable file exits 2 with one stderr line naming the parameter)
 | ``decision_period_s`` | double [0, 600] | 1.0 | sim seconds between decisions, measured on the situation stamps; 0 = every step |
 | ``hysteresis`` | double [0, 1] | 0.1 | posterior margin a new maneuver needs over the flown one to replace it |
 | ``area_radius_m`` | double [1000, 2e6] | 100 000 | keep-in radius of the operational area about the ``map`` origin (the scenario's ``rules.area_radius_m``; a box: its inscribed circle); used by the doctrines and the disengage |
-| ``disengage_when_empty`` | bool | false | ``bayes`` / ``expert``: with no missile left and none to support, disengage (tail escape kept inside the area) instead of the policy's maneuver; the doctrines always do |
+| ``disengage_when_empty`` | bool | false | ``bayes`` / ``expert``: with no missile left and none to support, disengage (tail escape kept inside the area) instead of the policy's maneuver; true forces it on, false leaves it as the network was trained (its metadata); the doctrines always do |
 
 Decision rule: see :mod:`bvr_nodes.core.tactics.tactics` (decision period, hysteresis, Tail Escape
 pre-emption, restart on a time jump). The ``tactic`` posterior is the policy's of each step; the
@@ -108,7 +108,7 @@ class TacticsNode(Node):
                                    config=_load_maneuver_config(config_path),
                                    decision_period_s=period_s, hysteresis=hysteresis,
                                    doctrine_config=DoctrineConfig(area_radius_m=area_radius),
-                                   disengage_when_empty=disengage)
+                                   disengage_when_empty=True if disengage else None)
         self.rejected = 0
         self.setpoint_pub = self.create_publisher(JointState, "setpoint", CHAIN_QOS)
         self.tactic_pub = self.create_publisher(JointState, "tactic", CHAIN_QOS)

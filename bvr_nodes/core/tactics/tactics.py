@@ -21,9 +21,10 @@ an aircraft with no missile left and none under support
 (:func:`~bvr_nodes.core.tactics.doctrines.out_of_missiles`) flies the tail escape away from the
 track, kept inside the area (:func:`~bvr_nodes.core.tactics.doctrines.disengage_setpoint`),
 instead of weaving toward an armed opponent; its posterior is then one-hot on
-``tail_escape`` (the override, not the network's). Off by default: the network and the expert
-cannot see missiles left (the paper's AI), and a situation built without ``missiles_left``
-counts as empty.
+``tail_escape`` (the override, not the network's). Off by default for the expert and for a
+network fitted to it (they cannot see missiles left, as the paper's AI), on for a network
+whose metadata says it was learnt with it (``disengage_when_empty``: the outcome teacher's);
+a situation built without ``missiles_left`` counts as empty.
 
 Decision rule (:class:`DecisionGate`): the first situation decides the argmax. After that, at a
 *decision* — the first situation stamped at least ``decision_period_s`` after the last
@@ -163,7 +164,7 @@ class Tactician:
     | decision_period_s | 1.0 | sim s between decisions, [0, 600]; 0 = every step |
     | hysteresis | 0.1 | posterior margin to switch, [0, 1] |
     | doctrine_config | :class:`~bvr_nodes.core.tactics.doctrines.DoctrineConfig` defaults | doctrines and the disengage: operational area, memory |
-    | disengage_when_empty | false | ``bayes`` / ``expert``: disengage when out of missiles (module docstring); the doctrines always do |
+    | disengage_when_empty | ``None`` | ``bayes`` / ``expert``: disengage when out of missiles (module docstring); ``None``: as the network's metadata says (a network learnt with the disengage, :mod:`bvr_nodes.training.improve_tactics`, flies with it), else off; the doctrines always do |
 
     A wrong policy, a missing network or an out-of-range value raises ``ValueError`` naming
     the argument.
@@ -173,7 +174,7 @@ class Tactician:
                  soft_evidence: bool = False, config: ManeuverConfig | None = None,
                  decision_period_s: float = 1.0, hysteresis: float = 0.1,
                  doctrine_config: doctrines.DoctrineConfig | None = None,
-                 disengage_when_empty: bool = False) -> None:
+                 disengage_when_empty: bool | None = None) -> None:
         if policy not in POLICIES:
             raise ValueError(f"policy: {policy!r} is not one of {POLICIES}")
         if policy == "bayes" and selector is None:
@@ -192,6 +193,9 @@ class Tactician:
                          if policy in doctrines.DOCTRINES else None)
         default = self.doctrine.maneuvers if self.doctrine is not None else ManeuverConfig()
         self.config = config or default
+        if disengage_when_empty is None:  # as the network was trained (its metadata)
+            meta = getattr(self.selector, "metadata", None) or {}
+            disengage_when_empty = bool(meta.get("disengage_when_empty", False))
         self.disengage_when_empty = bool(disengage_when_empty) and self.doctrine is None
         self.decision_period_s = float(decision_period_s)
         self.hysteresis = float(hysteresis)

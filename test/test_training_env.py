@@ -125,3 +125,28 @@ def test_heading_shaping_rejects_bad_values():
         EnvConfig(altitude_shaping=-1.0)
     with pytest.raises(ValueError, match="shaping_gamma"):
         EnvConfig(shaping_gamma=0.0)
+
+
+def test_penalties_and_their_nonnegative_form():
+    """Each penalty costs what its formula says; with ``nonnegative_penalties`` the bound is
+    added back, so no step's penalties sum below zero (flying on never loses to ending)."""
+    kw = dict(php=False, altitude_penalty=4.0, speed_penalty=4.0, heading_penalty=2.0)
+    envs = [HeadingEnv(EnvConfig(**kw)), HeadingEnv(EnvConfig(**kw, nonnegative_penalties=True)),
+            HeadingEnv(EnvConfig(php=False))]
+    for env in envs:
+        env.reset(seed=5)
+        # 2 km below target (capped at 3 km), 90 m/s slow, 90° off.
+        env.set_target(env.state.heading_rad + math.pi / 2, env.state.altitude_m + 2000.0,
+                       env.state.airspeed_mps + 90.0)
+    action = np.array([0.0, 0.0, 0.0, 0.6], np.float32)
+    (plain_pen, plain_nonneg, paper) = (env.step(action)[1] for env in envs)
+    s, (h, alt, v) = envs[0].state, envs[0].target
+    want = (4.0 * min(abs(alt - s.altitude_m), 3000.0) / 1000.0
+            + 4.0 * min(abs(v - s.airspeed_mps), 200.0) / 100.0
+            + 2.0 * abs(math.remainder(h - s.heading_rad, 2 * math.pi)) / math.pi)
+    assert paper - plain_pen == pytest.approx(want, rel=1e-6)
+    bound = 4.0 * 3.0 + 4.0 * 2.0 + 2.0
+    assert plain_nonneg - plain_pen == pytest.approx(bound)
+    assert plain_nonneg >= paper  # the penalties' share is never negative
+    with pytest.raises(ValueError, match="init_speed_mps"):
+        EnvConfig(init_speed_mps=(300.0, 100.0))

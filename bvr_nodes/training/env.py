@@ -43,6 +43,13 @@ turn that bleeds 100 m/s of speed to keep its rate is what lost Experiment 1 its
 ``heading_penalty`` adds ``−w_ψP · |Δψ| / π`` per step: the paper's R_ψ is flat beyond ~15°
 and F only pays for progress, so neither prices how *long* a turn takes (Fig 11's settle time).
 
+Per-step penalties make termination attractive: an episode that ends stops paying them, and the
+crash penalty (−1) is far smaller than a few seconds of them, so an actor that had bled its
+speed in a turn learnt to stay slow (and be terminated) rather than recover — it then mushed
+down at 65 m/s and full aft stick in Experiment 1. With ``nonnegative_penalties`` each step adds
+back the penalties' bound (w_P · 3 + w_S · 2 + w_ψP): the optimum among flights that do not end
+is unchanged, and every step flown is worth at least as much as ending.
+
 ## Target segments (a deviation, see README)
 The paper draws only fixed targets (``step``). A tactics layer does not: it steers at a bearing
 that moves as the aircraft flies, often faster than the aircraft can turn (a waypoint inside the
@@ -119,6 +126,7 @@ class EnvConfig:
     | altitude_penalty | 1/km | w_P of the per-step altitude error penalty (0: off) |
     | speed_penalty | 1/(100 m/s) | w_S of the per-step speed error penalty (0: off) |
     | heading_penalty | 1/π | w_ψP of the per-step heading error penalty (0: off) |
+    | nonnegative_penalties | - | add the penalties' bound back every step, so no step's penalty is negative (module docstring) |
     | shaping_gamma | - | γ of that term; the trainer sets it to its own discount |
     | dh_scale_m | m | scale of the observed altitude error (:mod:`bvr_nodes.core.flight.observation`) |
     | segment_mix | - | probabilities of the ``step``, ``waypoint``, ``orbit`` segments (module docstring); ``(1, 0, 0)`` is the paper's task |
@@ -143,6 +151,7 @@ class EnvConfig:
     altitude_penalty: float = 0.0
     speed_penalty: float = 0.0
     heading_penalty: float = 0.0
+    nonnegative_penalties: bool = False
     shaping_gamma: float = 0.99
     segment_mix: tuple[float, float, float] = (1.0, 0.0, 0.0)
     dh_scale_m: float = DH_SCALE_M
@@ -220,6 +229,10 @@ class HeadingEnv(gym.Env):
         self.row = 0.0
         self.steps = 0
         self.difficulty = self.config.difficulty
+        c = self.config
+        self._penalty_bound = (c.altitude_penalty * ALTITUDE_PENALTY_CAP_M / 1000.0
+                               + c.speed_penalty * SPEED_PENALTY_CAP_MPS / 100.0
+                               + c.heading_penalty)
 
     def set_difficulty(self, difficulty: float) -> None:
         """Curriculum hook (called through the vector env): 0 = small target changes, 1 = full."""
@@ -305,6 +318,8 @@ class HeadingEnv(gym.Env):
         if c.heading_penalty:
             reward -= c.heading_penalty * abs(
                 heading_error_rad(self.target[0], self.state.heading_rad)) / math.pi
+        if c.nonnegative_penalties:
+            reward += self._penalty_bound
         if weights != (0.0, 0.0):
             reward += c.shaping_gamma * shaping_potential(self.state, *self.target[:2],
                                                           *weights) - phi

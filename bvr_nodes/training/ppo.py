@@ -89,6 +89,9 @@ class Args:
     """weight per 100 m/s of the per-step speed error penalty (0: the paper's reward only)"""
     heading_penalty: float = 0.0
     """weight per π rad of the per-step heading error penalty (0: the paper's reward only)"""
+    nonnegative_penalties: bool = False
+    """add the per-step penalties' bound back every step (training.env): flying on is never
+    worth less than being terminated"""
     init_speed_min: float = 200.0
     """lowest start speed in m/s (up to 340); below 200 the actor meets the slow, energy-depleted
     states a sustained turn leaves it in, and learns to recover from them"""
@@ -130,6 +133,7 @@ def env_config(args: Args) -> EnvConfig:
                                altitude_penalty=args.altitude_penalty, dh_scale_m=args.dh_scale_m,
                                speed_penalty=args.speed_penalty,
                                heading_penalty=args.heading_penalty,
+                               nonnegative_penalties=args.nonnegative_penalties,
                                init_speed_mps=(args.init_speed_min,
                                                max(args.init_speed_min, 340.0)),
                                segment_mix=tuple(float(x) for x in args.segment_mix.split(",")))

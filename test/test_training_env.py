@@ -130,7 +130,7 @@ def test_heading_shaping_rejects_bad_values():
 def test_penalties_and_their_nonnegative_form():
     """Each penalty costs what its formula says; with ``nonnegative_penalties`` the bound is
     added back, so no step's penalties sum below zero (flying on never loses to ending)."""
-    kw = dict(php=False, altitude_penalty=4.0, speed_penalty=4.0, heading_penalty=2.0)
+    kw = {"php": False, "altitude_penalty": 4.0, "speed_penalty": 4.0, "heading_penalty": 2.0}
     envs = [HeadingEnv(EnvConfig(**kw)), HeadingEnv(EnvConfig(**kw, nonnegative_penalties=True)),
             HeadingEnv(EnvConfig(php=False))]
     for env in envs:

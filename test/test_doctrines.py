@@ -154,6 +154,17 @@ def test_out_of_missiles_disengages_instead_of_weaving() -> None:
     assert learnt.maneuver is M.TAIL_ESCAPE
     (forced_off,) = _decide("bayes", empty, selector=net, disengage_when_empty=False)
     assert forced_off.maneuver is M.S_MANEUVER
+    # Its keep-in, likewise: 2 km inside a 50 km area, heading straight out (east), the
+    # climbing expansion toward the track is bent inward; the expert's is not.
+    edge = _sit(60_000.0, own_east_m=48_000.0, missiles_left=4)
+    cfg = DoctrineConfig(area_radius_m=50_000.0)
+    net.metadata["keep_in_area"] = True
+    (kept,) = _decide("bayes", edge, selector=net, doctrine_config=cfg)
+    (plain_expert,) = _decide("expert", edge, doctrine_config=cfg)
+    assert plain_expert.setpoint.heading_rad == pytest.approx(EAST)
+    assert kept.maneuver is plain_expert.maneuver
+    assert kept.setpoint.heading_rad == pytest.approx(doctrines.keep_in(EAST, edge, cfg))
+    assert abs(wrap_pi(kept.setpoint.heading_rad - EAST)) > math.radians(90.0)
     # A missile still under support is something to fight for: crank, not run.
     (d,) = _decide("defensive", dataclasses.replace(empty, g_datalink_guidance=True,
                                                    guided_missile_bearing_rad=EAST))

@@ -278,7 +278,9 @@ def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: E
         values = {**base.get(n.exe, {}), **run.get(n.exe, {})}
         if n.exe == "tactics_node":
             values["policy"] = n.seat
-            if n.seat in DOCTRINE_SEATS:  # their keep-in circle: this round's area
+            # The keep-in circle of the doctrines, and of a learnt network's keep-in and
+            # disengage: this round's area.
+            if n.seat in (*DOCTRINE_SEATS, "bayes", "expert"):
                 values["area_radius_m"] = float(keep_in_radius_m(
                     from_dict(Scenario, scenario).rules))
             if n.seat == "bayes":

@@ -176,6 +176,7 @@ class RoundJob:
     | network | the learner's network (``.bif`` with its ``.npz``, or the ``.npz``) |
     | epsilon, hold_s | exploration (0: greedy, the held-out rounds) |
     | base, max_time_s, actor_model | scenario, time limit, actor |
+    | keep_in_area | the learner (and ``self``) bend headings away from the area's boundary, as the shipped AI flies (:class:`~bvr_nodes.core.tactics.tactics.Tactician`) |
     """
 
     index: int
@@ -188,6 +189,7 @@ class RoundJob:
     base: Scenario
     max_time_s: float
     actor_model: str
+    keep_in_area: bool = True
 
 
 @functools.cache
@@ -208,10 +210,10 @@ def play(job: RoundJob) -> dict[str, Any]:
     area = DoctrineConfig(area_radius_m=keep_in_radius_m(scenario.rules))
     learner = ExploringTactician(_tables(job.network), epsilon=job.epsilon, hold_s=job.hold_s,
                                  seed=job.seed * 7919 + job.index, doctrine_config=area,
-                                 disengage_when_empty=True)
+                                 disengage_when_empty=True, keep_in_area=job.keep_in_area)
     if job.opponent == "self":
         other = Tactician("bayes", _tables(job.network), doctrine_config=area,
-                          disengage_when_empty=True)
+                          disengage_when_empty=True, keep_in_area=job.keep_in_area)
     else:
         other = Tactician(job.opponent, doctrine_config=area, disengage_when_empty=True)
     opp_colour = "blue" if job.learner == "red" else "red"
@@ -334,7 +336,7 @@ def write_dataset(out_dir: Path, train: Sequence[Mapping[str, Any]],
     doc = {**sidecar, "format": ds.FORMAT, "version": ds.VERSION, "csv": csv_path.name,
            "csv_sha256": ds._sha256(csv_path), "columns": list(DATASET_COLUMNS),
            "labeller": "outcome_teacher",
-           "tactics": {"policy": "bayes", "disengage_when_empty": True,
+           "tactics": {"policy": "bayes", "disengage_when_empty": True, "keep_in_area": True,
                        "decision_period_s": Tactician("expert").decision_period_s,
                        "hysteresis": Tactician("expert").hysteresis},
            "rows": {p: int(sum(c.values())) for p, c in counts.items()},
@@ -398,6 +400,7 @@ def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], settings: Mapping[str,
     digest = functools.cache(ds._sha256)
     key = {"jobs": [[j.index, j.seed, j.learner, j.opponent, digest(_npz(j.network)),
                      j.epsilon, j.hold_s, j.max_time_s, digest(Path(j.actor_model))]
+                    + ([] if not j.keep_in_area else ["keep_in"])
                     for j in jobs],
            "scenario": settings["scenario"], "learner_samples": "v1"}
     if cache.is_file():

@@ -209,6 +209,7 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
         # How the labels were flown: a network learnt with the disengage flies with it.
         "disengage_when_empty": bool(sidecar.get("tactics", {}).get("disengage_when_empty",
                                                                      False)),
+        "keep_in_area": bool(sidecar.get("tactics", {}).get("keep_in_area", False)),
         "evaluation": evaluation,
         "train_rows": len(train_rows), "test_rows": len(test_rows),
         "train_engagements": len({r["engagement"] for r in train_rows}),

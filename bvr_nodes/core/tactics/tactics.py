@@ -42,6 +42,7 @@ imports pgmpy: :meth:`Tactician.from_network` loads the runtime tables beside th
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -164,6 +165,7 @@ class Tactician:
     | decision_period_s | 1.0 | sim s between decisions, [0, 600]; 0 = every step |
     | hysteresis | 0.1 | posterior margin to switch, [0, 1] |
     | doctrine_config | :class:`~bvr_nodes.core.tactics.doctrines.DoctrineConfig` defaults | doctrines and the disengage: operational area, memory |
+    | keep_in_area | ``None`` | ``bayes`` / ``expert``: bend every heading away from the operational area's boundary as the doctrines do (:func:`~bvr_nodes.core.tactics.doctrines.keep_in`); ``None``: as the network's metadata says (``keep_in_area``), else off |
     | disengage_when_empty | ``None`` | ``bayes`` / ``expert``: disengage when out of missiles (module docstring); ``None``: as the network's metadata says (a network learnt with the disengage, :mod:`bvr_nodes.training.improve_tactics`, flies with it), else off; the doctrines always do |
 
     A wrong policy, a missing network or an out-of-range value raises ``ValueError`` naming
@@ -174,7 +176,8 @@ class Tactician:
                  soft_evidence: bool = False, config: ManeuverConfig | None = None,
                  decision_period_s: float = 1.0, hysteresis: float = 0.1,
                  doctrine_config: doctrines.DoctrineConfig | None = None,
-                 disengage_when_empty: bool | None = None) -> None:
+                 disengage_when_empty: bool | None = None,
+                 keep_in_area: bool | None = None) -> None:
         if policy not in POLICIES:
             raise ValueError(f"policy: {policy!r} is not one of {POLICIES}")
         if policy == "bayes" and selector is None:
@@ -197,6 +200,10 @@ class Tactician:
             meta = getattr(self.selector, "metadata", None) or {}
             disengage_when_empty = bool(meta.get("disengage_when_empty", False))
         self.disengage_when_empty = bool(disengage_when_empty) and self.doctrine is None
+        if keep_in_area is None:
+            meta = getattr(self.selector, "metadata", None) or {}
+            keep_in_area = bool(meta.get("keep_in_area", False))
+        self.keep_in_area = bool(keep_in_area) and self.doctrine is None
         self.decision_period_s = float(decision_period_s)
         self.hysteresis = float(hysteresis)
         self.gate = DecisionGate(round(decision_period_s * NS_PER_S), hysteresis)
@@ -246,4 +253,7 @@ class Tactician:
             sp = doctrines.disengage_setpoint(situation, self.config, self.doctrine_config)
         else:
             sp = setpoint(maneuver, situation, self.config)
+            if self.keep_in_area:
+                sp = dataclasses.replace(sp, heading_rad=doctrines.keep_in(
+                    sp.heading_rad, situation, self.doctrine_config))
         return Decision(maneuver, why, maneuver is not before, posterior, sp)

@@ -9,6 +9,7 @@ the posterior over the six maneuvers plus its argmax (:meth:`TacticSelector.deci
 | partial | no radar track: the four scores left out, summed over their priors |
 | soft | the four scores as membership degrees (virtual evidence) |
 | ve | pgmpy ``VariableElimination`` on full evidence, the reference path, for comparison |
+| node | what ``tactics_node`` runs per situation with ``--network``: :class:`Tactician` on the runtime ``.npz`` (no pgmpy), posterior + gate + setpoint, with the network's keep-in and disengage |
 
 Usage::
 
@@ -75,6 +76,19 @@ def main(argv: list[str] | None = None) -> int:
         "ve": _time(lambda s: selector.posterior(s, exact_ve=True), tracked[:args.ve_queries],
                     1),
     }
+    if args.network:
+        from bvr_nodes.core.tactics.tactics import Tactician
+
+        tactician = Tactician.from_network(args.network, decision_period_s=0.0)
+        stamps = iter(range(0, 10**15, 200_000_000))
+        node_sits = [dataclasses.replace(s, own_east_m=float(rng.uniform(-6e4, 6e4)),
+                                         own_north_m=float(rng.uniform(-6e4, 6e4)),
+                                         own_heading_rad=float(rng.uniform(0, 6.28)),
+                                         own_altitude_m=7000.0, v_a_mps=280.0,
+                                         target_bearing_rad=1.0, missiles_left=2)
+                     for s in tracked]
+        cases["node"] = _time(lambda s: tactician.decide(s, next(stamps)), node_sits,
+                              args.repeat)
     source = f"loaded {args.network}" if args.network else f"fitted on {args.train} synthetic rows"
     print(f"TacticSelector decision latency ({source})")
     print(f"{'case':<8} {'n':>7} {'p50 µs':>9} {'p99 µs':>9} {'max µs':>9}  p99 ≤ 1 ms")

@@ -16,11 +16,12 @@ from bvr_nodes.models import default_actor_path
 from bvr_nodes.training import evaluate
 
 #: Bounds for the shipped actor (its measured figures, rounded up, plus a margin).
-#: Shipped (session 4): Experiment 1 lowest 1.78–2.52 km, mean error 0.74–1.04 km (the issue's
-#: targets, 3 km and 150 m, are not met); orbits 11 / 46 / 189 m; steps −1 / −4 / −6 m.
-EXP1_MIN_ALTITUDE_M = 1500.0
-EXP1_MEAN_ALTITUDE_ERROR_M = 1250.0
-ORBIT_LOSS_M = {3000.0: 100.0, 6000.0: 150.0, 9000.0: 300.0}
+#: Shipped (session 5): Experiment 1 lowest 2.12–2.48 km, mean error 0.80–0.94 km (the issue's
+#: targets, 3 km and 150 m, are not met); orbits 3 / 6 / 71 m (the issue's 150 m: met);
+#: steps −5 / −9 / −13 m.
+EXP1_MIN_ALTITUDE_M = 1800.0
+EXP1_MEAN_ALTITUDE_ERROR_M = 1100.0
+ORBIT_LOSS_M = {3000.0: 60.0, 6000.0: 60.0, 9000.0: 150.0}
 ALTITUDE_STEP_M = 40.0
 
 

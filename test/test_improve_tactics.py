@@ -121,3 +121,19 @@ def test_reliability_diagram_of_the_shipped_network(tmp_path, capsys):
     bad.write_text('{"evaluation": {}}')
     assert cal.main([str(bad), "--out", str(png)]) == 2
     assert "no calibration" in capsys.readouterr().err
+
+
+def test_train_tactics_records_how_the_network_flies(tmp_path):
+    """The network's metadata says whether it flies with the disengage and the keep-in: as the
+    dataset's labels were flown, or as the command line says."""
+    from bvr_nodes.training import train_tactics
+
+    out = tmp_path / "improve"
+    it.improve(out, model_path("tactics.bif"), iterations=1, rounds=2, holdout_rounds=2,
+               holdout=["defensive"], epsilon=0.0, min_rounds=2, workers=1, max_time_s=20.0)
+    assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "a")]) == 0
+    meta = json.loads((tmp_path / "a.json").read_text())
+    assert meta["disengage_when_empty"] is True and meta["keep_in_area"] is True
+    assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "b"),
+                               "--no-keep-in-area"]) == 0
+    assert json.loads((tmp_path / "b.json").read_text())["keep_in_area"] is False

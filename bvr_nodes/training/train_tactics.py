@@ -165,7 +165,8 @@ def round_trip(selector: TacticSelector, paths: Mapping[str, Path],
 
 def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
           prior: PriorConfig | None = None, seed: int = 0, command: str = "",
-          round_trip_rows: int = 2000) -> dict[str, Any]:
+          round_trip_rows: int = 2000, disengage_when_empty: bool | None = None,
+          keep_in_area: bool | None = None) -> dict[str, Any]:
     """Fit on the train split, evaluate on the test split, save; returns the metadata."""
     dataset_dir = Path(dataset_dir)
     sidecar_path = dataset_dir / "dataset.json"
@@ -207,9 +208,13 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
         "target_accuracy": TARGET_ACCURACY,
         "ece": {k: evaluation[k]["calibration"]["ece"] for k in ("full", "soft")},
         # How the labels were flown: a network learnt with the disengage flies with it.
-        "disengage_when_empty": bool(sidecar.get("tactics", {}).get("disengage_when_empty",
-                                                                     False)),
-        "keep_in_area": bool(sidecar.get("tactics", {}).get("keep_in_area", False)),
+        # How the network is to be flown (Tactician reads these): as its labels were flown
+        # (the dataset's sidecar), unless the command line says otherwise.
+        "disengage_when_empty": bool(
+            sidecar.get("tactics", {}).get("disengage_when_empty", False)
+            if disengage_when_empty is None else disengage_when_empty),
+        "keep_in_area": bool(sidecar.get("tactics", {}).get("keep_in_area", False)
+                             if keep_in_area is None else keep_in_area),
         "evaluation": evaluation,
         "train_rows": len(train_rows), "test_rows": len(test_rows),
         "train_engagements": len({r["engagement"] for r in train_rows}),
@@ -248,13 +253,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--backoff-weight", type=float, default=1.0,
                     help="PriorConfig.backoff_weight")
     ap.add_argument("--seed", type=int, default=0, help="seed of the missing-value imputation")
+    ap.add_argument("--disengage-when-empty", action=argparse.BooleanOptionalAction,
+                    default=None, help="record that the network flies with the out-of-missiles "
+                    "disengage (default: as the dataset's labels were flown)")
+    ap.add_argument("--keep-in-area", action=argparse.BooleanOptionalAction, default=None,
+                    help="record that the network flies with the area keep-in (default: as the "
+                    "dataset's labels were flown)")
     args = ap.parse_args(argv)
     command = " ".join(["bvr-train-tactics", *(sys.argv[1:] if argv is None else argv)])
     try:
         prior = PriorConfig.from_dict({"prior_type": args.prior,
                                        "pseudo_count": args.pseudo_count,
                                        "backoff_weight": args.backoff_weight})
-        meta = train(args.dataset, args.out, prior, args.seed, command)
+        meta = train(args.dataset, args.out, prior, args.seed, command,
+                     disengage_when_empty=args.disengage_when_empty,
+                     keep_in_area=args.keep_in_area)
     except ConfigError as exc:
         print(f"bvr-train-tactics: {exc}", file=sys.stderr)
         return 2

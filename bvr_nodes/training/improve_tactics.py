@@ -61,6 +61,7 @@ from typing import Any
 import numpy as np
 
 from bvr_nodes.core.common.config import ConfigError, Scenario, load_scenario
+from bvr_nodes.core.flight.aircraft import AGENT_DT_S
 from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.sensing.situation import Situation
 from bvr_nodes.core.simulation.geometry import random_scenario
@@ -330,15 +331,15 @@ def write_dataset(out_dir: Path, train: Sequence[Mapping[str, Any]],
                     counts[part][label] += 1
                     writer.writerow({**row, "engagement": str(r["index"]), "split": part,
                                      "side": r["learner"], "coalition": r["learner"],
-                                     "step": str(round(t / 0.2)), "time_s": f"{t:.1f}",
+                                     "step": str(round(t / AGENT_DT_S)), "time_s": f"{t:.1f}",
                                      "expert_rule": "0", "expert_maneuver": label,
                                      "flown_maneuver": m, "return": f"{g:.6g}"})
     doc = {**sidecar, "format": ds.FORMAT, "version": ds.VERSION, "csv": csv_path.name,
            "csv_sha256": ds._sha256(csv_path), "columns": list(DATASET_COLUMNS),
            "labeller": "outcome_teacher",
            "tactics": {"policy": "bayes", "disengage_when_empty": True, "keep_in_area": True,
-                       "decision_period_s": Tactician("expert").decision_period_s,
-                       "hysteresis": Tactician("expert").hysteresis},
+                       "decision_period_s": ds._GATE.decision_period_s,
+                       "hysteresis": ds._GATE.hysteresis},
            "rows": {p: int(sum(c.values())) for p, c in counts.items()},
            "maneuvers": {p: dict(sorted(c.items())) for p, c in counts.items()},
            "split": {"train": sorted(r["index"] for r in train),

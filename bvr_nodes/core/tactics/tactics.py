@@ -196,13 +196,13 @@ class Tactician:
                          if policy in doctrines.DOCTRINES else None)
         default = self.doctrine.maneuvers if self.doctrine is not None else ManeuverConfig()
         self.config = config or default
-        if disengage_when_empty is None:  # as the network was trained (its metadata)
-            meta = getattr(self.selector, "metadata", None) or {}
-            disengage_when_empty = bool(meta.get("disengage_when_empty", False))
-        self.disengage_when_empty = bool(disengage_when_empty) and self.doctrine is None
+        # Unset: as the network says it is flown (its metadata), else off.
+        flies = getattr(self.selector, "metadata", None) or {}
+        if disengage_when_empty is None:
+            disengage_when_empty = flies.get("disengage_when_empty", False)
         if keep_in_area is None:
-            meta = getattr(self.selector, "metadata", None) or {}
-            keep_in_area = bool(meta.get("keep_in_area", False))
+            keep_in_area = flies.get("keep_in_area", False)
+        self.disengage_when_empty = bool(disengage_when_empty) and self.doctrine is None
         self.keep_in_area = bool(keep_in_area) and self.doctrine is None
         self.decision_period_s = float(decision_period_s)
         self.hysteresis = float(hysteresis)

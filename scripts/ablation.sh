@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # The PHP/ROW ablation (issue 10): every variant from scratch at one recipe and one budget,
 # then bvr-eval-actor on each and the table + curves (scripts/ablation_report.py).
-# Usage: scripts/ablation.sh [steps per run, default 300000]   (resumable: finished runs skip;
+# Usage: scripts/ablation.sh [steps per run, default 300000] [out dir, default docs/ablation]   (resumable: finished runs skip;
 # start it twice to train two runs at a time: a run is taken by the first to lock it)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps="${1:-300000}"
-out=docs/ablation
+out="${2:-docs/ablation}"
 mkdir -p "$out/runs" "$out/eval"
 # The project's recipe (README, deviations): shaping, altitude penalty, moving-target segments.
 recipe="--total-timesteps $steps --curriculum-frac 0.4 --init-logstd -0.5 --minibatch-size 250

@@ -55,6 +55,7 @@ def _with(path: list, value) -> dict:
     (["mode"], "fast", "mode", "not one of"),
     (["aircraft", 0, "ai"], "yes", "aircraft[0].ai", "true/false"),
     (["lockstep_timeout_s"], float("nan"), "lockstep_timeout_s", "finite"),
+    (["aircraft", 1, "fuel_fraction"], 1.5, "aircraft[1].fuel_fraction", "out of range"),
 ])
 def test_bad_values_name_their_key(path: list, value, key: str, why: str) -> None:
     message = _error(_with(path, value))

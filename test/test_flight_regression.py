@@ -16,12 +16,13 @@ from bvr_nodes.models import default_actor_path
 from bvr_nodes.training import evaluate
 
 #: Bounds for the shipped actor (its measured figures, rounded up, plus a margin).
-#: Shipped (session 5): Experiment 1 lowest 2.12–2.48 km, mean error 0.80–0.94 km (the issue's
-#: targets, 3 km and 150 m, are not met); orbits 3 / 6 / 71 m (the issue's 150 m: met);
-#: steps −5 / −9 / −13 m.
-EXP1_MIN_ALTITUDE_M = 1800.0
-EXP1_MEAN_ALTITUDE_ERROR_M = 1100.0
-ORBIT_LOSS_M = {3000.0: 60.0, 6000.0: 60.0, 9000.0: 150.0}
+#: Session 6, full internal fuel (the session-5 figures were JSBSim's 3,000 lb load, which ran
+#: dry at step ~1,600 of Experiment 1): Experiment 1 lowest 6.04–6.06 km, mean error 34–78 m
+#: (the issue's targets, 3 km and 150 m: met); orbits 4 / 11 / 277 m (9 km misses the issue's
+#: 150 m: the full aircraft is 1.8 t heavier); steps −14 / −20 / −26 m.
+EXP1_MIN_ALTITUDE_M = 5800.0
+EXP1_MEAN_ALTITUDE_ERROR_M = 150.0
+ORBIT_LOSS_M = {3000.0: 60.0, 6000.0: 60.0, 9000.0: 350.0}
 ALTITUDE_STEP_M = 40.0
 
 

@@ -116,6 +116,7 @@ class EnvConfig:
     | max_steps | steps | truncation |
     | heading_tolerance_rad | rad | "desired heading reached" at a poll |
     | init_altitude_m, init_speed_mps | m, m/s | start ranges (uniform) |
+    | init_fuel_fraction | - | start fuel range, fraction of the internal tanks (uniform; ``None``: JSBSim's load, 3,000 lb of the F-16's 6,972, on which the shipped actor was trained) |
     | target_altitude_m | m | absolute range of altitude targets |
     | target_speed_mps | m/s | absolute range of speed targets |
     | easy_change, hard_change | rad, m, m/s | (heading, altitude, speed) change of a target draw from the current state, at difficulty 0 and 1: a draw is current ± U(0, easy + d (hard − easy)) |
@@ -140,6 +141,7 @@ class EnvConfig:
     heading_tolerance_rad: float = math.radians(10.0)
     init_altitude_m: tuple[float, float] = (3000.0, 10000.0)
     init_speed_mps: tuple[float, float] = (200.0, 340.0)
+    init_fuel_fraction: tuple[float, float] | None = None
     target_altitude_m: tuple[float, float] = (2000.0, 11000.0)
     target_speed_mps: tuple[float, float] = (180.0, 400.0)
     easy_change: tuple[float, float, float] = (math.radians(30.0), 100.0, 10.0)
@@ -177,6 +179,11 @@ class EnvConfig:
             raise ValueError(f"init_speed_mps must be 0 < low <= high, got {self.init_speed_mps}")
         if not (math.isfinite(self.dh_scale_m) and self.dh_scale_m > 0.0):
             raise ValueError(f"dh_scale_m must be finite and > 0, got {self.dh_scale_m}")
+        if self.init_fuel_fraction is not None:
+            lo, hi = self.init_fuel_fraction
+            if not 0.0 <= lo <= hi <= 1.0:
+                raise ValueError("init_fuel_fraction must be 0 <= low <= high <= 1, got "
+                                 f"{self.init_fuel_fraction}")
         mix = tuple(self.segment_mix)
         if (len(mix) != len(SEGMENTS) or not all(math.isfinite(p) and p >= 0.0 for p in mix)
                 or sum(mix) <= 0.0):
@@ -291,7 +298,9 @@ class HeadingEnv(gym.Env):
         ic = options.get("initial_conditions") or InitialConditions(
             lat_deg=30.0, lon_deg=120.0, altitude_m=float(rng.uniform(*c.init_altitude_m)),
             heading_rad=float(rng.uniform(0.0, 2.0 * math.pi)),
-            speed_mps=float(rng.uniform(*c.init_speed_mps)))
+            speed_mps=float(rng.uniform(*c.init_speed_mps)),
+            fuel_fraction=(None if c.init_fuel_fraction is None
+                           else float(rng.uniform(*c.init_fuel_fraction))))
         self.state = self.aircraft.reset(ic)
         self.row = float(rng.uniform(0.0, 1.0)) if c.row_mode == "random" else c.row_value
         if "row" in options:

@@ -95,6 +95,9 @@ class Args:
     init_speed_min: float = 200.0
     """lowest start speed in m/s (up to 340); below 200 the actor meets the slow, energy-depleted
     states a sustained turn leaves it in, and learns to recover from them"""
+    init_fuel: str = ""
+    """start fuel range "low,high" as fractions of the internal tanks (empty: JSBSim's own load,
+    3,000 of the F-16's 6,972 lb; the mass then spans every load a sortie flies through)"""
     dh_scale_m: float = 1000.0
     """scale of the observed altitude error (core.observation); an --init-actor trained with
     another scale has its first layer's dh column rescaled so that it flies as before"""
@@ -114,8 +117,21 @@ class Args:
             EnvConfig(segment_mix=mix)
         except ValueError as exc:
             raise ValueError(f"--segment-mix {self.segment_mix!r}: {exc}") from None
+        try:
+            EnvConfig(init_fuel_fraction=self.fuel_range())
+        except ValueError as exc:
+            raise ValueError(f"--init-fuel {self.init_fuel!r}: {exc}") from None
         if not self.run_name:
             self.run_name = f"{self.variant}__seed{self.seed}"
+
+    def fuel_range(self) -> tuple[float, float] | None:
+        """``--init-fuel`` as a (low, high) range, or None for the model's own load."""
+        if not self.init_fuel:
+            return None
+        parts = [float(x) for x in self.init_fuel.split(",")]
+        if len(parts) != 2:
+            raise ValueError("expected two fractions 'low,high'")
+        return (parts[0], parts[1])
 
     @property
     def num_steps(self) -> int:
@@ -136,6 +152,7 @@ def env_config(args: Args) -> EnvConfig:
                                nonnegative_penalties=args.nonnegative_penalties,
                                init_speed_mps=(args.init_speed_min,
                                                max(args.init_speed_min, 340.0)),
+                               init_fuel_fraction=args.fuel_range(),
                                segment_mix=tuple(float(x) for x in args.segment_mix.split(",")))
 
 

@@ -179,6 +179,7 @@ class AircraftConfig:
     | altitude_m | m | initial height above MSL |
     | heading_deg | deg | initial compass heading |
     | speed_mps | m/s | initial true airspeed |
+    | fuel_fraction | - | initial fuel, fraction of the internal tanks (1: full; ``core.flight.aircraft``) |
     | ai | - | whether the lockstep simulator waits for this aircraft's command |
     """
 
@@ -188,6 +189,7 @@ class AircraftConfig:
     altitude_m: float = field(metadata=_range(100.0, 20000.0))
     heading_deg: float = field(metadata=_range(-360.0, 360.0))
     speed_mps: float = field(metadata=_range(80.0, 700.0))
+    fuel_fraction: float = field(default=1.0, metadata=_range(0.0, 1.0))
     model: str = "f16"
     coalition: str = field(default="red", metadata={"choices": ("red", "blue")})
     ai: bool = True

@@ -11,6 +11,12 @@ Command convention (the paper's, section 3.3.2) — converted to JSBSim's once, 
 | elevator | [-1, 1] | nose up (stick back) | ``fcs/elevator-cmd-norm`` (sign flipped: JSBSim +1 is nose down) |
 | rudder | [-1, 1] | yaw right | ``fcs/rudder-cmd-norm`` (sign flipped: JSBSim +1 is yaw left) |
 | throttle | [0, 1] | full power (F-16: afterburner above 0.5) | ``fcs/throttle-cmd-norm`` |
+
+Fuel: JSBSim's F-16 loads 3,000 lb (1,361 kg) of its 6,972 lb internal capacity. That is 320 s
+of a sustained afterburner turn, so the paper's 600 s Experiment 1 flamed out at step ~1,600
+and every long engagement ran dry. :class:`InitialConditions` ``fuel_fraction`` (default 1:
+full internal tanks; ``None``: the model's own load) sets it; the "internal" tanks are those the model loads with any
+fuel (its drop tanks load empty and stay so). The fuel burns as JSBSim models it.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from bvr_nodes.core.common.frames import FT_TO_M, M_TO_FT
 SIM_RATE_HZ = 60.0
 FRAMES_PER_STEP = 12
 AGENT_DT_S = FRAMES_PER_STEP / SIM_RATE_HZ
+LB_TO_KG = 0.45359237
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,6 +94,7 @@ class InitialConditions:
     | altitude_m | m | height above mean sea level |
     | heading_rad | rad | compass bearing of the nose (0 = north, clockwise) |
     | speed_mps | m/s | true airspeed |
+    | fuel_fraction | - | fuel as a fraction of the internal tanks' capacity; ``None``: the model's load (module docstring) |
     """
 
     lat_deg: float
@@ -94,6 +102,7 @@ class InitialConditions:
     altitude_m: float
     heading_rad: float
     speed_mps: float
+    fuel_fraction: float | None = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,6 +124,7 @@ class AircraftState:
     | mach | - | Mach number |
     | load_factor_g | g | normal load factor (1 in level flight) |
     | alpha_rad | rad | angle of attack |
+    | fuel_kg | kg | fuel on board (0 once the tanks run dry: no thrust) |
     """
 
     time_s: float
@@ -140,6 +150,7 @@ class AircraftState:
     mach: float
     load_factor_g: float
     alpha_rad: float
+    fuel_kg: float = 0.0
 
     def is_finite(self) -> bool:
         return all(map(math.isfinite, _state_values(self)))
@@ -170,6 +181,7 @@ _READ = (
     ("velocities/mach", 1.0),
     ("accelerations/Nz", 1.0),
     ("aero/alpha-rad", 1.0),
+    ("propulsion/total-fuel-lbs", LB_TO_KG),
 )
 
 
@@ -213,6 +225,15 @@ class Aircraft:
         self._cmd_nodes = [pm.get_node(name, True) for name in (
             "fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
             "fcs/throttle-cmd-norm")]
+        # (contents node, capacity lb) of every tank the model loads with fuel: JSBSim exposes
+        # no capacity property, but the load and its percentage give it.
+        self._tanks = []
+        i = 0
+        while pm.hasNode(name := f"propulsion/tank[{i}]/contents-lbs"):
+            i += 1
+            lbs, pct = self.fdm[name], self.fdm[f"propulsion/tank[{i - 1}]/pct-full"]
+            if lbs > 0.0 and pct > 0.0:
+                self._tanks.append((pm.get_node(name, True), lbs * 100.0 / pct))
 
     def reset(self, ic: InitialConditions, trim: bool = True) -> AircraftState:
         """Put the aircraft at ``ic``, engines running, gear up, trimmed for level flight.
@@ -225,6 +246,11 @@ class Aircraft:
             self._build()
         if self.plane is None:
             self.plane = frames.LocalTangentPlane(math.radians(ic.lat_deg), math.radians(ic.lon_deg))
+        if ic.fuel_fraction is not None:
+            if not 0.0 <= ic.fuel_fraction <= 1.0:  # also refuses NaN
+                raise ValueError(f"fuel_fraction must be in [0, 1], got {ic.fuel_fraction}")
+            for node, capacity_lbs in self._tanks:
+                node.set_double_value(ic.fuel_fraction * capacity_lbs)
         f = self.fdm
         f["ic/lat-geod-deg"] = ic.lat_deg
         f["ic/long-gc-deg"] = ic.lon_deg
@@ -250,6 +276,11 @@ class Aircraft:
         self.apply(self.command)
         return self.read_state()
 
+    @property
+    def fuel_capacity_kg(self) -> float:
+        """Internal tanks' capacity (what ``fuel_fraction`` = 1 loads)."""
+        return sum(c for _, c in self._tanks) * LB_TO_KG
+
     def apply(self, command: Command) -> None:
         """Write a command to the FCS. The caller validates (see :meth:`Command.from_axes`)."""
         self.command = command
@@ -268,14 +299,15 @@ class Aircraft:
     def read_state(self) -> AircraftState:
         """Read the state once through cached property nodes, convert to SI/ENU."""
         v = [n.get_double_value() * s for n, s in zip(self._nodes, self._scales)]
-        (t, lat, lon, h, phi, theta, psi, u, vv, w, vn, ve, vd, p, q, r, vt, mach, nz, alpha) = v
+        (t, lat, lon, h, phi, theta, psi, u, vv, w, vn, ve, vd, p, q, r, vt, mach, nz, alpha,
+         fuel) = v
         east, north, up = self.plane.geodetic_to_enu(lat, lon, h)
         self.state = AircraftState(
             time_s=t, lat_rad=lat, lon_rad=lon, east_m=east, north_m=north, up_m=up,
             altitude_m=h, roll_rad=phi, pitch_rad=theta, heading_rad=frames.wrap_2pi(psi),
             u_mps=u, v_mps=vv, w_mps=w, v_east_mps=ve, v_north_mps=vn, v_up_mps=-vd,
             p_radps=p, q_radps=q, r_radps=r, airspeed_mps=vt, mach=mach, load_factor_g=nz,
-            alpha_rad=alpha,
+            alpha_rad=alpha, fuel_kg=fuel,
         )
         return self.state
 

@@ -148,7 +148,8 @@ class World:
         rules = self.scenario.rules
         for i, ac in enumerate(self.scenario.aircraft):
             ic = InitialConditions(ac.lat_deg, ac.lon_deg, ac.altitude_m,
-                                   math.radians(ac.heading_deg) % (2 * math.pi), ac.speed_mps)
+                                   math.radians(ac.heading_deg) % (2 * math.pi), ac.speed_mps,
+                                   ac.fuel_fraction)
             state = self.aircraft[ac.name].reset(ic)
             if not engagement.inside_area(state.east_m, state.north_m, rules):
                 raise ConfigError(f"aircraft[{i}]: starts outside the operational area "

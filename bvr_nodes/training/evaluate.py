@@ -108,14 +108,25 @@ def run_case(controller, aircraft: Aircraft, case: Case) -> dict:
     out["success"] = bool(e[-1] <= SUCCESS_TOL_RAD)
     out["altitude_error_m"] = float(np.mean(dh[-50:]))
     out["speed_error_mps"] = float(np.mean(dv[-50:]))
-    level = np.nonzero(e < math.radians(5.0))[0]
     r = np.array(rolls)
-    out["rolls_level"] = 0
-    if len(level):
-        seg = r[level[0]:] > math.radians(30.0)
-        out["rolls_level"] = int(np.sum(seg[1:] & ~seg[:-1]) + seg[0])
+    out["rolls_level"] = rolls_in_level_flight(e, r)
     out["roll_turn"] = list(r[e > math.radians(30.0)]) if err0 > math.pi / 2 else []
     return out
+
+
+def rolls_in_level_flight(heading_error_rad: np.ndarray, roll_rad: np.ndarray) -> int:
+    """Table 4's "rolls during level flight": rolls past 30° that *start* in level flight.
+
+    Level flight begins at the first step with |Δψ| < 5° and |φ| ≤ 30°: the bank still held
+    while the heading comes within 5° is the turn rolling out, not a roll (sessions 1–5 counted
+    it, which made every turn that ended steep count one roll).
+    """
+    level = np.nonzero((heading_error_rad < math.radians(5.0))
+                       & (np.abs(roll_rad) <= math.radians(30.0)))[0]
+    if not len(level):
+        return 0
+    banked = np.abs(roll_rad[level[0]:]) > math.radians(30.0)
+    return int(np.sum(banked[1:] & ~banked[:-1]))
 
 
 def _mean_or_none(values: list) -> float | None:
@@ -234,9 +245,35 @@ def pursuit(controller, row: float = 0.5, steps: int = 1500) -> dict:
             "mean_distance_m": float(np.mean(dist)), "final_distance_m": dist[-1]}
 
 
+LEVEL_TURNS_DEG = (-90.0, 90.0)
+
+
+def level_turns(controller, rows: tuple[float, ...] = (0.0, 0.5, 1.0)) -> dict:
+    """Fig 11's setting: 90° heading changes at the waypoint task's 20,000 ft and 300 m/s, the
+    altitude and speed setpoints held; settle step as in :func:`run_case` (the first step after
+    which |Δψ(t)|/|Δψ(0)| ≤ 0.1 to the end of the window)."""
+    ac, settles, crashed = Aircraft(), [], False
+    alt = 20000 * frames.FT_TO_M
+    for row in rows:
+        for turn in LEVEL_TURNS_DEG:
+            s = ac.reset(InitialConditions(30.0, 120.0, alt, 1.0, 300.0))
+            controller.reset()
+            target = (1.0 + math.radians(turn)) % (2 * math.pi)
+            err = []
+            for _ in range(WINDOW_STEPS):
+                s = ac.step(controller.act(s, target, alt, 300.0, row))
+                crashed |= _crashed(s) is not None
+                err.append(abs(heading_error_rad(target, s.heading_rad)))
+            above = np.nonzero(np.array(err) / math.radians(abs(turn)) > 0.1)[0]
+            settles.append(int(above[-1] + 1) if len(above) else 0)
+    return {"settle_steps": settles, "settle_steps_mean": float(np.mean(settles)),
+            "crashed": crashed}
+
+
 #: The targets of :func:`flight_checks` (issue 10).
 CHECK_TARGETS = {"experiment1_mean_altitude_error_m": 150.0, "experiment1_min_altitude_m": 3000.0,
-                 "orbit_altitude_loss_m": 150.0, "altitude_step_offset_m": 60.0}
+                 "orbit_altitude_loss_m": 150.0, "altitude_step_offset_m": 60.0,
+                 "level_turn_settle_steps": 40.0}
 
 
 def flight_checks(controller) -> dict:
@@ -249,6 +286,7 @@ def flight_checks(controller) -> dict:
     | experiment1 | all 3000 steps; mean |altitude − 6096 m|; lowest altitude; closest approach to each waypoint | no crash, ≤ 150 m, ≥ 3 km, waypoints 2–4 ≤ 300 m, waypoint 1 ≤ 1 km |
     | orbit | 600 steps with the heading setpoint 90° right of the nose at 3 / 6 / 9 km: altitude lost | ≤ 150 m |
     | altitude steps | level flight, setpoint −500 / +500 / +1500 m: offset after 300 steps | ≤ 60 m |
+    | level turns | Fig 11's setting (:func:`level_turns`): 90° left and right at ROW 0 / 0.5 / 1, mean settle | ≤ 40 steps |
     """
     out: dict = {"experiment1": {}, "orbit": {}}
     ok = True
@@ -275,6 +313,11 @@ def flight_checks(controller) -> dict:
     steps = altitude_steps(controller)
     out["altitude_steps_m"] = steps
     ok &= all(abs(x) <= CHECK_TARGETS["altitude_step_offset_m"] for x in steps)
+    turns = level_turns(controller)
+    turns["passed"] = bool(not turns["crashed"] and turns["settle_steps_mean"]
+                           <= CHECK_TARGETS["level_turn_settle_steps"])
+    ok &= turns["passed"]
+    out["level_turns"] = turns
     out["passed"] = bool(ok)
     return out
 

@@ -8,13 +8,17 @@ cd "$(dirname "$0")/.."
 steps="${1:-300000}"
 out="${2:-docs/ablation}"
 mkdir -p "$out/runs" "$out/eval"
-# The project's recipe (README, deviations): shaping, altitude penalty, moving-target segments.
-recipe="--total-timesteps $steps --curriculum-frac 0.4 --init-logstd -0.5 --minibatch-size 250
-  --vector sync --num-envs 2 --heading-shaping 300 --altitude-shaping 300 --altitude-penalty 1
-  --segment-mix 0.4,0.3,0.3 --dh-scale-m 250 --out-dir $out/runs"
+# The recipe is the shipped actor's phase 1 (scripts/train_shipped_actor.sh), the one that
+# learns turns from scratch: Table 2 PPO, heading potential shaping 300, a curriculum that
+# reaches full difficulty at 800 k steps, the paper's fixed targets. (Sessions 1-5 used the
+# later phases' recipe from scratch; with the altitude shaping and penalty from step 0 no
+# variant learnt to turn within 1 M steps.)
+common="--total-timesteps $steps --curriculum-frac $(python3 -c "print(round(800000 / $steps, 4))")
+  --init-logstd -0.5 --minibatch-size 250 --vector sync --num-envs 2 --anneal-lr
+  --normalize-reward --out-dir $out/runs"
+recipe="$common --heading-shaping 300"
 # The paper's reward and task as printed: no shaping, no penalty, fixed targets only.
-paper="--total-timesteps $steps --curriculum-frac 0.4 --init-logstd -0.5 --minibatch-size 250
-  --vector sync --num-envs 2 --out-dir $out/runs"
+paper="$common"
 runs=()
 for seed in 1 2 3; do
   runs+=("php_row $seed recipe" "no_php $seed recipe")

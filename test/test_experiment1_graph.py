@@ -86,6 +86,10 @@ def test_experiment1_through_the_graph(tmp_path: Path, ros_domain: int, start_no
     assert not [e for e in events if e["kind"] == "crash"], events
     assert end["stats"]["red/timeouts"] == 0, end["stats"]
     assert len(altitudes) >= STEPS
+    # Issue 10's Experiment 1 bounds, through the graph (full internal fuel, the default).
+    assert min(altitudes) >= 3000.0, min(altitudes)
+    assert sum(abs(a - ALT_M) for a in altitudes) / len(altitudes) <= 150.0
+    assert max(min_dist[1:]) <= 300.0, min_dist
     # The graph flies what the in-process evaluation flies (same actor, same observation).
     ref = evaluate.experiment1(ActorController.from_file(default_actor_path()), row)
     assert abs(min(altitudes) - ref["min_altitude_m"]) < 100.0, (min(altitudes), ref)

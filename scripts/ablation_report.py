@@ -3,8 +3,9 @@
     .venv/bin/python scripts/ablation_report.py docs/ablation
 
 Writes ``<dir>/table.md`` (mean ± standard deviation over seeds, beside the paper's figures)
-and ``<dir>/curves.png`` (Fig 8: episode return and PHP hits per episode against env steps,
-mean over seeds with the min–max band).
+``<dir>/curves.png`` (Fig 8: episode return and PHP hits per episode against env steps,
+mean over seeds with the min–max band) and ``<dir>/fig11.png`` (Fig 11: the normalised heading
+error of 90° level turns against steps, ``training.evaluate.level_turns``, mean over seeds).
 """
 
 from __future__ import annotations
@@ -51,8 +52,10 @@ def main(root: str) -> int:
     evals = {p.stem: next(iter(json.loads(p.read_text()).values()))
              for p in sorted((root_p / "eval").glob("*.json"))}
     lines = ["| model | seeds | " + " | ".join(c for c, _, _ in COLUMNS)
-             + " | Experiment 1 (ROW .5): steps, mean alt. error (m) | paper |",
-             "|" + " --- |" * (len(COLUMNS) + 4)]
+             + " | Fig 11: 90° level turn settle (steps) | Experiment 1 (ROW .5): steps, mean"
+             " alt. error (m) | paper |",
+             "|" + " --- |" * (len(COLUMNS) + 5)]
+    fig11: dict[str, list[np.ndarray]] = defaultdict(list)
     curves: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = defaultdict(list)
     for label, prefix in GROUPS:
         runs = sorted(k for k in evals if k.startswith(prefix + "__s"))
@@ -61,10 +64,13 @@ def main(root: str) -> int:
         cells = [_cell([evals[r].get(key) for r in runs], fmt) for _, key, fmt in COLUMNS]
         e1 = [evals[r].get("flight_checks", {}).get("experiment1", {}).get("row_0.5", {})
               for r in runs]
+        turns = [evals[r].get("flight_checks", {}).get("level_turns", {}) for r in runs]
+        turn_cell = _cell([t.get("settle_steps_mean") for t in turns], "{:.1f}")
+        fig11[label] = [np.array(t["normalized_error"]) for t in turns if "normalized_error" in t]
         e1_cell = ", ".join(f"{e.get('steps', '?')} / {e.get('mean_altitude_error_m', 0):.0f}"
                             for e in e1)
         lines.append(f"| {label} | {len(runs)} | " + " | ".join(cells)
-                     + f" | {e1_cell} | {PAPER[label]} |")
+                     + f" | {turn_cell} | {e1_cell} | {PAPER[label]} |")
         for r in runs:
             with open(root_p / "runs" / r / "progress.csv", encoding="utf-8") as fh:
                 rows = list(csv.DictReader(fh))
@@ -92,6 +98,21 @@ def main(root: str) -> int:
     axes[0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(root_p / "curves.png", dpi=110)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for label, traces in fig11.items():
+        if traces:
+            y = np.stack(traces)
+            ax.plot(np.arange(1, y.shape[1] + 1), y.mean(axis=0), lw=1.2, label=label)
+            if len(traces) > 1:
+                ax.fill_between(np.arange(1, y.shape[1] + 1), y.min(axis=0), y.max(axis=0),
+                                alpha=0.2)
+    ax.axhline(0.1, color="grey", lw=0.8, ls="--")
+    ax.axvline(40, color="grey", lw=0.8, ls=":")
+    ax.set(xlabel="step (0.2 s)", ylabel="|Δψ(t)| / |Δψ(0)|", ylim=(0, 1.2),
+           title="Fig 11: 90° level turns, 20,000 ft, 300 m/s (paper: settled in ~40 steps)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(root_p / "fig11.png", dpi=110)
     print((root_p / "table.md").read_text())
     return 0
 

@@ -251,8 +251,9 @@ LEVEL_TURNS_DEG = (-90.0, 90.0)
 def level_turns(controller, rows: tuple[float, ...] = (0.0, 0.5, 1.0)) -> dict:
     """Fig 11's setting: 90° heading changes at the waypoint task's 20,000 ft and 300 m/s, the
     altitude and speed setpoints held; settle step as in :func:`run_case` (the first step after
-    which |Δψ(t)|/|Δψ(0)| ≤ 0.1 to the end of the window)."""
-    ac, settles, crashed = Aircraft(), [], False
+    which |Δψ(t)|/|Δψ(0)| ≤ 0.1 to the end of the window). ``normalized_error`` is Fig 11's
+    curve: |Δψ(t)|/|Δψ(0)| per step, the mean over the turns."""
+    ac, settles, traces, crashed = Aircraft(), [], [], False
     alt = 20000 * frames.FT_TO_M
     for row in rows:
         for turn in LEVEL_TURNS_DEG:
@@ -264,10 +265,13 @@ def level_turns(controller, rows: tuple[float, ...] = (0.0, 0.5, 1.0)) -> dict:
                 s = ac.step(controller.act(s, target, alt, 300.0, row))
                 crashed |= _crashed(s) is not None
                 err.append(abs(heading_error_rad(target, s.heading_rad)))
-            above = np.nonzero(np.array(err) / math.radians(abs(turn)) > 0.1)[0]
+            norm = np.array(err) / math.radians(abs(turn))
+            traces.append(norm)
+            above = np.nonzero(norm > 0.1)[0]
             settles.append(int(above[-1] + 1) if len(above) else 0)
     return {"settle_steps": settles, "settle_steps_mean": float(np.mean(settles)),
-            "crashed": crashed}
+            "crashed": crashed,
+            "normalized_error": [round(float(x), 4) for x in np.mean(traces, axis=0)]}
 
 
 #: The targets of :func:`flight_checks` (issue 10).

@@ -46,7 +46,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "bench"]),
-    package_data={PACKAGE: [f"models/*.{ext}" for ext in MODEL_EXTS]},
+    # canonical_ic.xml: the IC state every aircraft reset starts from (core/flight/aircraft.py).
+    package_data={PACKAGE: [f"models/*.{ext}" for ext in MODEL_EXTS] + ["core/flight/*.xml"]},
     include_package_data=True,
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),

@@ -37,6 +37,10 @@ SIM_RATE_HZ = 60.0
 FRAMES_PER_STEP = 12
 AGENT_DT_S = FRAMES_PER_STEP / SIM_RATE_HZ
 LB_TO_KG = 0.45359237
+#: ``reset_to_initial_conditions`` mode bit: re-initialise the models but leave ``run_ic`` to us.
+_DONT_RUN_IC = 2
+#: The IC state every reset starts from (the file says why).
+_CANONICAL_IC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "canonical_ic.xml")
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,8 +201,8 @@ def available_models(root_dir: str | None = None) -> list[str]:
 class Aircraft:
     """A JSBSim ``FGFDMExec`` flown by normalised commands.
 
-    The FDM is built once; :meth:`reset` re-initialises it in place (rebuilding per episode is
-    what makes some peers slow).
+    The FDM is built once; :meth:`reset` re-initialises it in place, bit for bit as a new one
+    would start (rebuilding costs 4 ms per episode).
     """
 
     def __init__(self, model: str = "f16", plane: frames.LocalTangentPlane | None = None,
@@ -238,20 +242,23 @@ class Aircraft:
     def reset(self, ic: InitialConditions, trim: bool = True) -> AircraftState:
         """Put the aircraft at ``ic``, engines running, gear up, trimmed for level flight.
 
-        The FDM is rebuilt (about 5 ms): JSBSim's ``reset_to_initial_conditions`` keeps engine
-        and FCS filter states from the previous run, which makes a reset with the same seed give
-        a different trajectory. Determinism is worth the few milliseconds per episode.
+        The same ``ic`` gives the same trajectory bit for bit, whatever flew before
+        (``test/test_aircraft_reset.py``). JSBSim's ``reset_to_initial_conditions`` re-initialises
+        the models (FCS filters, engine, tanks) but not the IC object, whose setters start from
+        its previous values: a reset with them alone drifted 358 m from a new FDM's within 60 s.
+        Loading :data:`_CANONICAL_IC` first gives every reset a new FDM's IC state.
         """
-        if self.state is not None:
-            self._build()
         if self.plane is None:
             self.plane = frames.LocalTangentPlane(math.radians(ic.lat_deg), math.radians(ic.lon_deg))
+        if ic.fuel_fraction is not None and not 0.0 <= ic.fuel_fraction <= 1.0:  # and NaN
+            raise ValueError(f"fuel_fraction must be in [0, 1], got {ic.fuel_fraction}")
+        f = self.fdm
+        f.reset_to_initial_conditions(_DONT_RUN_IC)  # also refills the tanks to the model's load
+        if not f.load_ic(_CANONICAL_IC, False):
+            raise RuntimeError(f"JSBSim failed to load {_CANONICAL_IC}")
         if ic.fuel_fraction is not None:
-            if not 0.0 <= ic.fuel_fraction <= 1.0:  # also refuses NaN
-                raise ValueError(f"fuel_fraction must be in [0, 1], got {ic.fuel_fraction}")
             for node, capacity_lbs in self._tanks:
                 node.set_double_value(ic.fuel_fraction * capacity_lbs)
-        f = self.fdm
         f["ic/lat-geod-deg"] = ic.lat_deg
         f["ic/long-gc-deg"] = ic.lon_deg
         f["ic/h-sl-ft"] = ic.altitude_m * M_TO_FT

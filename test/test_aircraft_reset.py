@@ -1,4 +1,5 @@
-"""A reset in place starts exactly as a new aircraft would (real JSBSim).
+"""A reset in place starts exactly as a new aircraft would, and skipping the ground reactions in
+the air changes nothing (real JSBSim).
 
 ``Aircraft.reset`` re-initialises its FDM rather than rebuilding it (4 ms saved per episode);
 the training env's same-seed test and the graph-vs-runner parity test rely on the start not
@@ -8,12 +9,21 @@ depending on what flew before.
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 import numpy as np
 import pytest
 
 from bvr_nodes.core.common.frames import LocalTangentPlane
-from bvr_nodes.core.flight.aircraft import Aircraft, Command, InitialConditions, _state_values
+from bvr_nodes.core.flight.aircraft import (
+    Aircraft,
+    AircraftState,
+    Command,
+    InitialConditions,
+    _state_values,
+)
+
+ALTITUDE = [f.name for f in fields(AircraftState)].index("altitude_m")
 
 
 def _commands(n: int, seed: int, amplitude: float) -> list[Command]:
@@ -41,3 +51,17 @@ def test_reset_after_a_flight_matches_a_new_aircraft(x: InitialConditions) -> No
     fresh = _fly(Aircraft(plane=plane), x, commands)
     np.testing.assert_array_equal(after_a, fresh)
     assert not np.array_equal(after_a[1:], after_a[:-1])  # it flew
+
+
+def test_skipping_the_ground_reactions_in_the_air_changes_nothing() -> None:
+    plane = LocalTangentPlane(math.radians(29.0), math.radians(121.0))
+    ic = InitialConditions(29.0, 121.0, 9000.0, 3.0, 320.0, 0.2)
+    commands = _commands(300, 2, 1.0)  # full stick, down into the ground
+    skipping = Aircraft(plane=plane)
+    skipped = _fly(skipping, ic, commands[:1])
+    assert not skipping._ground_on
+    skipped = np.vstack([skipped, [_state_values(skipping.step(c)) for c in commands[1:]]])
+    always = Aircraft(plane=plane)
+    always._ground_reactions = lambda on: None  # never switched off
+    np.testing.assert_array_equal(skipped, _fly(always, ic, commands))
+    assert skipped[:, ALTITUDE].min() < 0.0  # it reached the ground

@@ -41,6 +41,12 @@ LB_TO_KG = 0.45359237
 _DONT_RUN_IC = 2
 #: The IC state every reset starts from (the file says why).
 _CANONICAL_IC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "canonical_ic.xml")
+#: JSBSim's ground reactions are a fifth of a frame's cost and, in the air, add exactly zero:
+#: they run only when a contact point (within a few metres of the CG) could reach the ground
+#: before the next check, descending at most 20 m per frame (Mach 3.5). The trajectories are
+#: the same bit for bit (``test/test_aircraft_reset.py``).
+_CONTACT_REACH_M = 50.0
+_MAX_DESCENT_PER_FRAME_M = 20.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -224,6 +230,9 @@ class Aircraft:
             raise ValueError(f"JSBSim failed to load aircraft model {self.model!r}")
         self.fdm.set_dt(1.0 / SIM_RATE_HZ)
         pm = self.fdm.get_property_manager()
+        self._ground_node = pm.get_node("simulation/models/FGGroundReactions/enabled", True)
+        self._ground_on = True
+        self._frames_unread = 0  # frames advanced since self.state was read
         self._nodes = [pm.get_node(name, True) for name, _ in _READ]
         self._scales = [scale for _, scale in _READ]
         self._cmd_nodes = [pm.get_node(name, True) for name in (
@@ -253,6 +262,7 @@ class Aircraft:
         if ic.fuel_fraction is not None and not 0.0 <= ic.fuel_fraction <= 1.0:  # and NaN
             raise ValueError(f"fuel_fraction must be in [0, 1], got {ic.fuel_fraction}")
         f = self.fdm
+        self._ground_reactions(True)  # run_ic as a new FDM's
         f.reset_to_initial_conditions(_DONT_RUN_IC)  # also refills the tanks to the model's load
         if not f.load_ic(_CANONICAL_IC, False):
             raise RuntimeError(f"JSBSim failed to load {_CANONICAL_IC}")
@@ -275,10 +285,12 @@ class Aircraft:
         f["gear/gear-pos-norm"] = 0.0
         self.apply(Command())
         if trim:
+            self._ground_reactions(ic.altitude_m < _CONTACT_REACH_M)  # the trim does not move
             try:
                 f["simulation/do_simple_trim"] = 1
             except RuntimeError:
                 pass  # No trim at this condition: start untrimmed with the IC alpha.
+            self._ground_reactions(True)
         self.command = Command(throttle=float(f["fcs/throttle-cmd-norm"]))
         self.apply(self.command)
         return self.read_state()
@@ -297,14 +309,25 @@ class Aircraft:
         r.set_double_value(-command.rudder)
         t.set_double_value(command.throttle)
 
+    def _ground_reactions(self, on: bool) -> None:
+        if on != self._ground_on:
+            self._ground_node.set_double_value(float(on))
+            self._ground_on = on
+
     def advance(self, frames_: int = FRAMES_PER_STEP) -> None:
-        """Integrate ``frames_`` JSBSim frames with the current command."""
+        """Integrate ``frames_`` JSBSim frames with the current command (the ground reactions
+        only near the ground: :data:`_CONTACT_REACH_M`)."""
+        s = self.state
+        self._frames_unread += frames_
+        self._ground_reactions(s is None or s.altitude_m - self._frames_unread
+                               * _MAX_DESCENT_PER_FRAME_M < _CONTACT_REACH_M)
         run = self.fdm.run
         for _ in range(frames_):
             run()
 
     def read_state(self) -> AircraftState:
         """Read the state once through cached property nodes, convert to SI/ENU."""
+        self._frames_unread = 0
         v = [n.get_double_value() * s for n, s in zip(self._nodes, self._scales)]
         (t, lat, lon, h, phi, theta, psi, u, vv, w, vn, ve, vd, p, q, r, vt, mach, nz, alpha,
          fuel) = v

@@ -313,7 +313,8 @@ class HeadingEnv(gym.Env):
     def step(self, action):
         c = self.config
         weights = (c.heading_shaping, c.altitude_shaping)
-        phi = shaping_potential(self.state, *self.target[:2], *weights)
+        shaped = weights != (0.0, 0.0)
+        phi = shaping_potential(self.state, *self.target[:2], *weights) if shaped else 0.0
         self.state = self.aircraft.step(to_command(action))
         self.steps += 1
         self.target = self._moving_heading(self.target)
@@ -329,7 +330,7 @@ class HeadingEnv(gym.Env):
                 heading_error_rad(self.target[0], self.state.heading_rad)) / math.pi
         if c.nonnegative_penalties:
             reward += self._penalty_bound
-        if weights != (0.0, 0.0):
+        if shaped:
             reward += c.shaping_gamma * shaping_potential(self.state, *self.target[:2],
                                                           *weights) - phi
         info: dict = {}

@@ -233,7 +233,7 @@ class Aircraft:
         self._ground_node = pm.get_node("simulation/models/FGGroundReactions/enabled", True)
         self._ground_on = True
         self._frames_unread = 0  # frames advanced since self.state was read
-        self._nodes = [pm.get_node(name, True) for name, _ in _READ]
+        self._getters = [pm.get_node(name, True).get_double_value for name, _ in _READ]
         self._scales = [scale for _, scale in _READ]
         self._cmd_nodes = [pm.get_node(name, True) for name in (
             "fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
@@ -328,7 +328,7 @@ class Aircraft:
     def read_state(self) -> AircraftState:
         """Read the state once through cached property nodes, convert to SI/ENU."""
         self._frames_unread = 0
-        v = [n.get_double_value() * s for n, s in zip(self._nodes, self._scales)]
+        v = [get() * s for get, s in zip(self._getters, self._scales)]
         (t, lat, lon, h, phi, theta, psi, u, vv, w, vn, ve, vd, p, q, r, vt, mach, nz, alpha,
          fuel) = v
         east, north, up = self.plane.geodetic_to_enu(lat, lon, h)

@@ -67,10 +67,13 @@ class ActorCritic(nn.Module):
 
 def to_command(action: np.ndarray) -> Command:
     """Normalised policy action → :class:`Command` (clip to [-1, 1]; throttle = (a₃ + 1) / 2)."""
-    # Plain floats: np.clip on a 4-vector costs more than the rest of the env's step overhead.
-    # min/max keep a NaN as NaN (max(nan, -1) is nan), as np.clip does.
-    ail, ele, rud, thr = (min(max(float(x), -1.0), 1.0) for x in action)
-    return Command(ail, ele, rud, (thr + 1.0) / 2.0)
+    # Plain floats, from one tolist (not four numpy scalars): np.clip on a 4-vector costs more
+    # than the rest of the env's step overhead. min/max keep a NaN as NaN (max(nan, -1) is nan),
+    # as np.clip does.
+    ail, ele, rud, thr = (action.astype(np.float64, copy=False).tolist()
+                          if isinstance(action, np.ndarray) else map(float, action))
+    return Command(min(max(ail, -1.0), 1.0), min(max(ele, -1.0), 1.0), min(max(rud, -1.0), 1.0),
+                   (min(max(thr, -1.0), 1.0) + 1.0) / 2.0)
 
 
 class ModelLoadError(RuntimeError):

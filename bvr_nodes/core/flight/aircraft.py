@@ -332,13 +332,10 @@ class Aircraft:
         (t, lat, lon, h, phi, theta, psi, u, vv, w, vn, ve, vd, p, q, r, vt, mach, nz, alpha,
          fuel) = v
         east, north, up = self.plane.geodetic_to_enu(lat, lon, h)
+        # Positional, in field order: keywords cost 1.5 us of a ~200 us env step.
         self.state = AircraftState(
-            time_s=t, lat_rad=lat, lon_rad=lon, east_m=east, north_m=north, up_m=up,
-            altitude_m=h, roll_rad=phi, pitch_rad=theta, heading_rad=frames.wrap_2pi(psi),
-            u_mps=u, v_mps=vv, w_mps=w, v_east_mps=ve, v_north_mps=vn, v_up_mps=-vd,
-            p_radps=p, q_radps=q, r_radps=r, airspeed_mps=vt, mach=mach, load_factor_g=nz,
-            alpha_rad=alpha, fuel_kg=fuel,
-        )
+            t, lat, lon, east, north, up, h, phi, theta, frames.wrap_2pi(psi),
+            u, vv, w, ve, vn, -vd, p, q, r, vt, mach, nz, alpha, fuel)
         return self.state
 
     def step(self, command: Command, frames_: int = FRAMES_PER_STEP) -> AircraftState:

@@ -70,8 +70,7 @@ def to_command(action: np.ndarray) -> Command:
     # Plain floats, from one tolist (not four numpy scalars): np.clip on a 4-vector costs more
     # than the rest of the env's step overhead. min/max keep a NaN as NaN (max(nan, -1) is nan),
     # as np.clip does.
-    ail, ele, rud, thr = (action.astype(np.float64, copy=False).tolist()
-                          if isinstance(action, np.ndarray) else map(float, action))
+    ail, ele, rud, thr = action.tolist() if isinstance(action, np.ndarray) else map(float, action)
     return Command(min(max(ail, -1.0), 1.0), min(max(ele, -1.0), 1.0), min(max(rud, -1.0), 1.0),
                    (min(max(thr, -1.0), 1.0) + 1.0) / 2.0)
 

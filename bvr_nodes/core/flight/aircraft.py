@@ -37,6 +37,16 @@ SIM_RATE_HZ = 60.0
 FRAMES_PER_STEP = 12
 AGENT_DT_S = FRAMES_PER_STEP / SIM_RATE_HZ
 LB_TO_KG = 0.45359237
+#: ``reset_to_initial_conditions`` mode bit: re-initialise the models but leave ``run_ic`` to us.
+_DONT_RUN_IC = 2
+#: The IC state every reset starts from (the file says why).
+_CANONICAL_IC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "canonical_ic.xml")
+#: JSBSim's ground reactions are a fifth of a frame's cost and, in the air, add exactly zero:
+#: they run only when a contact point (within a few metres of the CG) could reach the ground
+#: before the next check, descending at most 20 m per frame (Mach 3.5). The trajectories are
+#: the same bit for bit (``test/test_aircraft_reset.py``).
+_CONTACT_REACH_M = 50.0
+_MAX_DESCENT_PER_FRAME_M = 20.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,8 +207,8 @@ def available_models(root_dir: str | None = None) -> list[str]:
 class Aircraft:
     """A JSBSim ``FGFDMExec`` flown by normalised commands.
 
-    The FDM is built once; :meth:`reset` re-initialises it in place (rebuilding per episode is
-    what makes some peers slow).
+    The FDM is built once; :meth:`reset` re-initialises it in place, bit for bit as a new one
+    would start (rebuilding costs 4 ms per episode).
     """
 
     def __init__(self, model: str = "f16", plane: frames.LocalTangentPlane | None = None,
@@ -220,7 +230,10 @@ class Aircraft:
             raise ValueError(f"JSBSim failed to load aircraft model {self.model!r}")
         self.fdm.set_dt(1.0 / SIM_RATE_HZ)
         pm = self.fdm.get_property_manager()
-        self._nodes = [pm.get_node(name, True) for name, _ in _READ]
+        self._ground_node = pm.get_node("simulation/models/FGGroundReactions/enabled", True)
+        self._ground_on = True
+        self._frames_unread = 0  # frames advanced since self.state was read
+        self._getters = [pm.get_node(name, True).get_double_value for name, _ in _READ]
         self._scales = [scale for _, scale in _READ]
         self._cmd_nodes = [pm.get_node(name, True) for name in (
             "fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm",
@@ -238,20 +251,24 @@ class Aircraft:
     def reset(self, ic: InitialConditions, trim: bool = True) -> AircraftState:
         """Put the aircraft at ``ic``, engines running, gear up, trimmed for level flight.
 
-        The FDM is rebuilt (about 5 ms): JSBSim's ``reset_to_initial_conditions`` keeps engine
-        and FCS filter states from the previous run, which makes a reset with the same seed give
-        a different trajectory. Determinism is worth the few milliseconds per episode.
+        The same ``ic`` gives the same trajectory bit for bit, whatever flew before
+        (``test/test_aircraft_reset.py``). JSBSim's ``reset_to_initial_conditions`` re-initialises
+        the models (FCS filters, engine, tanks) but not the IC object, whose setters start from
+        its previous values: a reset with them alone drifted 358 m from a new FDM's within 60 s.
+        Loading :data:`_CANONICAL_IC` first gives every reset a new FDM's IC state.
         """
-        if self.state is not None:
-            self._build()
         if self.plane is None:
             self.plane = frames.LocalTangentPlane(math.radians(ic.lat_deg), math.radians(ic.lon_deg))
+        if ic.fuel_fraction is not None and not 0.0 <= ic.fuel_fraction <= 1.0:  # and NaN
+            raise ValueError(f"fuel_fraction must be in [0, 1], got {ic.fuel_fraction}")
+        f = self.fdm
+        self._ground_reactions(True)  # run_ic as a new FDM's
+        f.reset_to_initial_conditions(_DONT_RUN_IC)  # also refills the tanks to the model's load
+        if not f.load_ic(_CANONICAL_IC, False):
+            raise RuntimeError(f"JSBSim failed to load {_CANONICAL_IC}")
         if ic.fuel_fraction is not None:
-            if not 0.0 <= ic.fuel_fraction <= 1.0:  # also refuses NaN
-                raise ValueError(f"fuel_fraction must be in [0, 1], got {ic.fuel_fraction}")
             for node, capacity_lbs in self._tanks:
                 node.set_double_value(ic.fuel_fraction * capacity_lbs)
-        f = self.fdm
         f["ic/lat-geod-deg"] = ic.lat_deg
         f["ic/long-gc-deg"] = ic.lon_deg
         f["ic/h-sl-ft"] = ic.altitude_m * M_TO_FT
@@ -268,10 +285,12 @@ class Aircraft:
         f["gear/gear-pos-norm"] = 0.0
         self.apply(Command())
         if trim:
+            self._ground_reactions(ic.altitude_m < _CONTACT_REACH_M)  # the trim does not move
             try:
                 f["simulation/do_simple_trim"] = 1
             except RuntimeError:
                 pass  # No trim at this condition: start untrimmed with the IC alpha.
+            self._ground_reactions(True)
         self.command = Command(throttle=float(f["fcs/throttle-cmd-norm"]))
         self.apply(self.command)
         return self.read_state()
@@ -290,25 +309,33 @@ class Aircraft:
         r.set_double_value(-command.rudder)
         t.set_double_value(command.throttle)
 
+    def _ground_reactions(self, on: bool) -> None:
+        if on != self._ground_on:
+            self._ground_node.set_double_value(float(on))
+            self._ground_on = on
+
     def advance(self, frames_: int = FRAMES_PER_STEP) -> None:
-        """Integrate ``frames_`` JSBSim frames with the current command."""
+        """Integrate ``frames_`` JSBSim frames with the current command (the ground reactions
+        only near the ground: :data:`_CONTACT_REACH_M`)."""
+        s = self.state
+        self._frames_unread += frames_
+        self._ground_reactions(s is None or s.altitude_m - self._frames_unread
+                               * _MAX_DESCENT_PER_FRAME_M < _CONTACT_REACH_M)
         run = self.fdm.run
         for _ in range(frames_):
             run()
 
     def read_state(self) -> AircraftState:
         """Read the state once through cached property nodes, convert to SI/ENU."""
-        v = [n.get_double_value() * s for n, s in zip(self._nodes, self._scales)]
+        self._frames_unread = 0
+        v = [get() * s for get, s in zip(self._getters, self._scales)]
         (t, lat, lon, h, phi, theta, psi, u, vv, w, vn, ve, vd, p, q, r, vt, mach, nz, alpha,
          fuel) = v
         east, north, up = self.plane.geodetic_to_enu(lat, lon, h)
+        # Positional, in field order: keywords cost 1.5 us of a ~200 us env step.
         self.state = AircraftState(
-            time_s=t, lat_rad=lat, lon_rad=lon, east_m=east, north_m=north, up_m=up,
-            altitude_m=h, roll_rad=phi, pitch_rad=theta, heading_rad=frames.wrap_2pi(psi),
-            u_mps=u, v_mps=vv, w_mps=w, v_east_mps=ve, v_north_mps=vn, v_up_mps=-vd,
-            p_radps=p, q_radps=q, r_radps=r, airspeed_mps=vt, mach=mach, load_factor_g=nz,
-            alpha_rad=alpha, fuel_kg=fuel,
-        )
+            t, lat, lon, east, north, up, h, phi, theta, frames.wrap_2pi(psi),
+            u, vv, w, ve, vn, -vd, p, q, r, vt, mach, nz, alpha, fuel)
         return self.state
 
     def step(self, command: Command, frames_: int = FRAMES_PER_STEP) -> AircraftState:

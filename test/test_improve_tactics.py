@@ -137,3 +137,31 @@ def test_train_tactics_records_how_the_network_flies(tmp_path):
     assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "b"),
                                "--no-keep-in-area"]) == 0
     assert json.loads((tmp_path / "b.json").read_text())["keep_in_area"] is False
+
+
+def test_round_cache_is_keyed_on_the_scenario_content(tmp_path, monkeypatch):
+    """A changed scenario (session 6: full fuel by default) must fly again, not reuse rounds
+    cached under the same file name."""
+    import dataclasses
+
+    from bvr_nodes.core.common.config import load_scenario
+    from bvr_nodes.models import default_actor_path
+    from bvr_nodes.nodes import share_path
+
+    flown = []
+    monkeypatch.setattr(it, "_fly", lambda jobs, *a: flown.append(len(jobs)) or [
+        {"index": j.index, "samples": []} for j in jobs])
+    base = load_scenario(share_path("config", "scenario_default.yaml"))
+    lighter = dataclasses.replace(base, aircraft=tuple(
+        dataclasses.replace(a, fuel_fraction=0.5) for a in base.aircraft))
+
+    def jobs(scenario):
+        return [it.RoundJob(0, 1, "red", "expert", model_path("tactics.bif"), 0.0, 5.0,
+                            scenario, 40.0, default_actor_path())]
+
+    cache = tmp_path / "rounds.json.gz"
+    it._resume_or_fly(cache, jobs(base), 1, None, "t", False)
+    it._resume_or_fly(cache, jobs(base), 1, None, "t", False)
+    assert flown == [1]  # the same scenario: read back
+    it._resume_or_fly(cache, jobs(lighter), 1, None, "t", False)
+    assert flown == [1, 1]  # another fuel load: flown again

@@ -391,19 +391,23 @@ def _npz(network: str) -> Path:
     return Path(runtime_path(network))
 
 
-def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], settings: Mapping[str, Any],
-                   workers: int, ray: str | None, desc: str,
-                   progress: bool) -> list[dict[str, Any]]:
+def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], workers: int, ray: str | None,
+                   desc: str, progress: bool) -> list[dict[str, Any]]:
     """The rounds of ``jobs``: read back from ``cache`` when an earlier run of the same
     settings flew them (a rerun resumes after the last finished iteration), else flown and
     written there."""
     # What the rounds depend on: the jobs, the network's and the actor's content, the scenario.
     digest = functools.cache(ds._sha256)
+    scenarios = {id(j.base): j.base for j in jobs}.values()
     key = {"jobs": [[j.index, j.seed, j.learner, j.opponent, digest(_npz(j.network)),
                      j.epsilon, j.hold_s, j.max_time_s, digest(Path(j.actor_model))]
                     + ([] if not j.keep_in_area else ["keep_in"])
                     for j in jobs],
-           "scenario": settings["scenario"], "learner_samples": "v1"}
+           # The scenario's content, not its path: a field added or a default changed (session
+           # 6: full fuel) changes every round, and a cache keyed on the path reused stale ones.
+           "scenario": [json.loads(json.dumps(dataclasses.asdict(b), default=str))
+                        for b in scenarios],
+           "learner_samples": "v1"}
     if cache.is_file():
         try:
             with gzip.open(cache, "rt", encoding="utf-8") as fh:
@@ -471,7 +475,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
         jobs = _jobs(len(every), rounds, seed + i * rounds, opponents, network, epsilon,
                      hold_s, base, max_time_s, actor_model)
         ti = time.perf_counter()
-        results = _resume_or_fly(out / f"iter_{i}" / "rounds.json.gz", jobs, settings, workers,
+        results = _resume_or_fly(out / f"iter_{i}" / "rounds.json.gz", jobs, workers,
                                  ray, f"iteration {i}", progress)
         every.extend(results)
         stats = q_stats(results, half_life_s, miss_cost)
@@ -500,7 +504,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
         hold_jobs += _jobs(len(every) + len(hold_jobs), holdout_rounds,
                            seed + 500_000 + k * holdout_rounds, [opp], network, 0.0, hold_s,
                            base, max_time_s, actor_model)
-    held = _resume_or_fly(out / "holdout_rounds.json.gz", hold_jobs, settings, workers, ray,
+    held = _resume_or_fly(out / "holdout_rounds.json.gz", hold_jobs, workers, ray,
                           "held-out rounds", progress)
     summary = {"settings": settings, "iterations": history, "holdout_record": record(held),
                "teacher_overrides": len(teacher), "wall_time_s": round(time.perf_counter() - t0, 1)}

@@ -22,6 +22,7 @@ aircraft:
     altitude_m: 9000.0
     heading_deg: 90.0         # compass: east, towards blue
     speed_mps: 300.0
+    fuel_fraction: 1.0        # of the internal tanks (JSBSim's f16 alone loads 0.43)
     ai: true
   - name: blue
     coalition: blue
@@ -31,6 +32,7 @@ aircraft:
     altitude_m: 9000.0
     heading_deg: 270.0        # compass: west, towards red
     speed_mps: 300.0
+    fuel_fraction: 1.0        # of the internal tanks (JSBSim's f16 alone loads 0.43)
     ai: true
 limits:
   altitude_floor_m: 100.0

@@ -68,6 +68,11 @@ SIM_EXIT_WAIT_S = 0.8
 #: simulator, so that the other participants match it too (3 announcement periods of
 #: :data:`FASTDDS_PROFILE`).
 JOIN_SETTLE_S = 0.75
+#: Wall s the simulator may take to join while the actors are frozen; then they are thawed and
+#: the join is awaited for the rest of the startup timeout. A stopped process can hold a Fast
+#: DDS shared-memory port lock that the joining participant then waits on (one CI run in
+#: session 6 timed out here after 120 s; a normal join takes well under a second).
+JOIN_FROZEN_MAX_S = 15.0
 #: Wall s to wait for the ``end`` event after the simulator exited 0.
 END_EVENT_GRACE_S = 2.0
 
@@ -240,8 +245,17 @@ class Round:
             self.sim = self._start(last[0], env)
             self._write_graph(domain, "starting")
             if frozen:
-                self._wait(lambda: ros.node_up(last[0]) and ros.events_matched(),
-                           self.opts.startup_timeout_s, "the simulator to join", ros.spin)
+                joined = lambda: ros.node_up(last[0]) and ros.events_matched()
+                try:
+                    self._wait(joined, min(JOIN_FROZEN_MAX_S, self.opts.startup_timeout_s),
+                               "the simulator to join", ros.spin)
+                except EngageError:
+                    for c in frozen:
+                        c.signal(signal.SIGCONT)
+                    self.log(f"the simulator had not joined after {JOIN_FROZEN_MAX_S:.0f} s "
+                             "with the actors frozen; thawed them and waiting on")
+                    self._wait(joined, self.opts.startup_timeout_s, "the simulator to join",
+                               ros.spin)
                 settle = time.monotonic() + JOIN_SETTLE_S
                 self._wait(lambda: time.monotonic() >= settle, math.inf, "", ros.spin)
                 for c in frozen:

@@ -26,6 +26,7 @@ import numpy as np
 from bvr_nodes.core.common import frames
 from bvr_nodes.core.flight.aircraft import AGENT_DT_S, Aircraft, Command, InitialConditions
 from bvr_nodes.core.flight.observation import heading_error_rad
+from bvr_nodes.training.evaluate import settle_step
 
 ALTITUDE_M = 20000 * frames.FT_TO_M
 WINDOW_STEPS = 250
@@ -49,8 +50,7 @@ def bang_bang(ac: Aircraft, speed_mps: float, turn_deg: float, bank_deg: float,
                           1.0 if abs(s.roll_rad) > 0.6 * abs(bank) else 0.2, 0.0, 1.0)
         s = ac.step(cmd)
         errs.append(abs(heading_error_rad(target, s.heading_rad)))
-    above = np.nonzero(np.array(errs) / math.radians(turn_deg) > 0.1)[0]
-    return int(above[-1] + 1) if len(above) else 0
+    return settle_step(np.array(errs) / math.radians(turn_deg))
 
 
 def sustained_rate_degps(ac: Aircraft, speed_mps: float, bank_deg: float = 80.0) -> float:

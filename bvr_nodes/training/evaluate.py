@@ -9,7 +9,7 @@ Metrics (all over the same fixed, seeded case set; a case = initial condition + 
 | settle steps | first step after which ``|Δψ(t)| / |Δψ(0)| ≤ 0.1`` holds to the end (Fig. 11) |
 | settle 90° | mean settle steps over the cases with ``80° ≤ |Δψ(0)| ≤ 100°`` |
 | altitude / speed error | mean ``|ΔH|``, ``|ΔV|`` over the last 50 steps of the window |
-| rolls in level flight | Table 4 col. 1: after the turn settles (``|Δψ| < 5°``), count the excursions of ``|φ|`` above 30° (a roll the task did not ask for), per case |
+| rolls in level flight | Table 4 col. 1: rolls past 30° that start after the turn has rolled out (``|Δψ| < 5°`` and ``|φ| ≤ 30°``; :func:`rolls_in_level_flight`), per case |
 | roll in high-curvature turns | Table 4 col. 2: mean ``|φ|`` (rad) while ``|Δψ| > 30°`` in cases with ``|Δψ(0)| > 90°`` |
 | altitude steps | level at 6000 m and 280 m/s, heading held, altitude setpoint −500 / +500 / +1500 m: altitude minus setpoint after 300 steps (m), a hold bias shows as the same sign everywhere |
 
@@ -102,8 +102,7 @@ def run_case(controller, aircraft: Aircraft, case: Case) -> dict:
         return out
     e = np.array(errs)
     norm = e / max(err0, 1e-6)
-    above = np.nonzero(norm > 0.1)[0]
-    settle = int(above[-1] + 1) if len(above) else 0
+    settle = settle_step(norm)
     out["settle"] = settle if settle < len(e) else None
     out["success"] = bool(e[-1] <= SUCCESS_TOL_RAD)
     out["altitude_error_m"] = float(np.mean(dh[-50:]))
@@ -112,6 +111,13 @@ def run_case(controller, aircraft: Aircraft, case: Case) -> dict:
     out["rolls_level"] = rolls_in_level_flight(e, r)
     out["roll_turn"] = list(r[e > math.radians(30.0)]) if err0 > math.pi / 2 else []
     return out
+
+
+def settle_step(normalized_error: np.ndarray) -> int:
+    """Fig 11's settle: the first step after which |Δψ(t)|/|Δψ(0)| ≤ 0.1 holds to the end of
+    the window (the window's length when it never does)."""
+    above = np.nonzero(normalized_error > 0.1)[0]
+    return int(above[-1] + 1) if len(above) else 0
 
 
 def rolls_in_level_flight(heading_error_rad: np.ndarray, roll_rad: np.ndarray) -> int:
@@ -267,8 +273,7 @@ def level_turns(controller, rows: tuple[float, ...] = (0.0, 0.5, 1.0)) -> dict:
                 err.append(abs(heading_error_rad(target, s.heading_rad)))
             norm = np.array(err) / math.radians(abs(turn))
             traces.append(norm)
-            above = np.nonzero(norm > 0.1)[0]
-            settles.append(int(above[-1] + 1) if len(above) else 0)
+            settles.append(settle_step(norm))
     return {"settle_steps": settles, "settle_steps_mean": float(np.mean(settles)),
             "crashed": crashed,
             "normalized_error": [round(float(x), 4) for x in np.mean(traces, axis=0)]}

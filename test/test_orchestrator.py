@@ -157,6 +157,16 @@ def test_table5_counts_per_side_per_round() -> None:
 
 # --- a short engagement end to end -----------------------------------------------------------
 
+def unclean_exits(out: Path, s: dict, bad: dict[str, int]) -> str:
+    """Which nodes did not exit cleanly, the signals they got and their logs' tails."""
+    lines = [f"unclean exits {bad}; shutdown signals {s.get('shutdown_signals')}"]
+    for fqn in bad:
+        log = out / "logs" / (fqn.strip("/").replace("/", ".") + ".log")
+        tail = log.read_text(errors="replace").splitlines()[-15:] if log.is_file() else []
+        lines += [f"--- {log.name}", *tail]
+    return "\n".join(lines)
+
+
 @pytest.fixture(scope="module")
 def run() -> tuple[Path, subprocess.CompletedProcess[str], dict]:
     out, proc = shared_run()
@@ -182,7 +192,8 @@ def test_engagement_ends_and_writes_its_summary(run) -> None:
     assert s["real_time_factor"] > 1.0 and s["sim_wall_time_s"] > 0.0
     assert 0.0 < s["startup_s"] < s["total_wall_time_s"]
     assert s["graph_peak_rss_mb"] > 100.0 and len(s["peak_rss_mb"]) == 8
-    assert all(rc in (0, 130) for rc in s["exit_codes"].values()), s["exit_codes"]
+    bad = {fqn: rc for fqn, rc in s["exit_codes"].items() if rc not in (0, 130)}
+    assert not bad, unclean_exits(out, s, bad)
     assert not any(v for k, v in s["simulator_counters"].items() if "timeouts" in k)
     for name in ("scenario.yaml", "params.yaml", "fastdds.xml", "events.jsonl", "graph.json"):
         assert (out / name).is_file()

@@ -302,3 +302,21 @@ def test_pace_holds_lockstep_to_a_multiple_of_real_time(tmp_path, start_node, pi
     # Seen from here too: step k arrives no earlier than k * 0.01 s after step 0 (less the
     # delivery delay of step 0, which this side cannot see: 50 ms of slack).
     assert all(t - arrived[0] >= k * 0.2 / 20.0 - 0.05 for k, t in arrived.items())
+
+
+def test_a_signal_in_a_nodes_teardown_is_ignored_and_the_handler_comes_back() -> None:
+    """The teardown of every node runs in ``signals_ignored``: the orchestrator's SIGINT to a
+    simulator still tearing down after its end event must not raise inside ``destroy_node``."""
+    import os
+    import signal
+
+    from bvr_nodes.nodes import signals_ignored
+
+    with signals_ignored():
+        os.kill(os.getpid(), signal.SIGINT)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.05)  # a pending KeyboardInterrupt would be raised here
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with pytest.raises(KeyboardInterrupt):
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)

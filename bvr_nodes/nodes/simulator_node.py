@@ -92,7 +92,7 @@ from bvr_nodes.core.flight.aircraft import AGENT_DT_S, Command
 from bvr_nodes.core.flight.safety import safe_command
 from bvr_nodes.core.simulation.world import Event, World
 from bvr_nodes.core.weapons import engagement
-from bvr_nodes.nodes import convert, qos, share_path
+from bvr_nodes.nodes import convert, qos, share_path, signals_ignored
 
 MODES = ("lockstep", "realtime")
 COUNTERS = ("rejected", "clamped", "timeouts", "stale", "watchdog", "resent")
@@ -198,6 +198,7 @@ class SimulatorNode(Node):
         self.wall_start = self.wall_end = time.monotonic()
         self.cpu_start = self.cpu_end = time.process_time()
         self.end_reason = ""
+        self.end_sent = False  # the end event is published: a signal now is no interruption
 
         self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK_QOS)
         self.events_pub = self.create_publisher(String, "/engagement/events", qos.EVENTS_QOS)
@@ -516,6 +517,7 @@ class SimulatorNode(Node):
         self.publish_event(Event(self.world.time_s, "end", "", {
             "reason": reason, "alive": [n for n in self.names if self.world.alive[n]],
             "stats": stats}))
+        self.end_sent = True
         self.get_logger().info(self.summary())
         # The end event must reach every matched subscriber before the process exits (the
         # states need no wait: a reader acknowledges only on the writer's next heartbeat).
@@ -539,8 +541,9 @@ class SimulatorNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console script ``simulator_node``: 0 when the engagement ended, 2 on a config error,
-    130 when interrupted."""
+    """Console script ``simulator_node``: 0 when the engagement ended (also if a signal came
+    after its end, while the end event was being acknowledged), 2 on a config error, 130 when
+    interrupted. The teardown ignores further signals (:func:`signals_ignored`)."""
     os.environ.setdefault("JSBSIM_DEBUG", "0")  # no JSBSim banner on stdout per aircraft
     rclpy.init(args=args)
     node = None
@@ -552,13 +555,16 @@ def main(args: list[str] | None = None) -> int:
         print(f"simulator_node: configuration error: {exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
+        if node is not None and node.end_sent:
+            return 0  # the engagement had ended and its end event was sent
         if node is not None:  # the context is already down: no /rosout, plain stderr
             print(f"simulator_node: {node.summary()}", file=sys.stderr)
         return 130
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with signals_ignored():
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 
 | name | what |
 | --- | --- |
-| ``ESCALATE_S``, ``SIM_EXIT_WAIT_S`` | the shutdown's SIGTERM / SIGKILL schedule; the wait for the simulator before the recorder's SIGINT |
+| ``ESCALATE_S``, ``SIM_EXIT_WAIT_S``, ``SIM_END_EXIT_S`` | the shutdown's SIGTERM / SIGKILL schedule; the wait for the simulator before the recorder's SIGINT (stopped); the wait for it to exit by itself (normal) |
 | ``JOIN_SETTLE_S``, ``END_EVENT_GRACE_S`` | how long the actors stay frozen while the simulator joins; the wait for the ``end`` event |
 | ``Round`` | one engagement: ``run()`` returns its summary, or raises after stopping the graph |
 | ``external_seat_help`` | what a user must start for an external seat |
@@ -75,6 +75,11 @@ JOIN_SETTLE_S = 0.75
 JOIN_FROZEN_MAX_S = 15.0
 #: Wall s to wait for the ``end`` event after the simulator exited 0.
 END_EVENT_GRACE_S = 2.0
+#: ``normal``: wall s the simulator may take to exit by itself after its ``end`` event (it
+#: waits up to 1 s for the event's acknowledgements, then tears down) before it is signalled
+#: with the others. A SIGINT in its teardown could end it with an unclean status: one CI run
+#: on a loaded machine reported one; an unloaded exit takes ~1 s.
+SIM_END_EXIT_S = 10.0
 
 
 # --------------------------------------------------------------------------- one round
@@ -321,7 +326,8 @@ class Round:
     def _shutdown(self, mode: str) -> None:
         """Stop the graph; the recorder's SIGINT comes last.
 
-        ``normal`` (the engagement ended): let the simulator exit by itself, wait until the
+        ``normal`` (the engagement ended): let the simulator exit by itself (at most
+        :data:`SIM_END_EXIT_S`), wait until the
         graph idles — the recorder has written everything it was sent and the per-aircraft
         nodes have answered the last state, while their publishers still exist to repair a
         lost sample — then SIGINT the per-aircraft nodes and, once they are gone, the
@@ -335,7 +341,7 @@ class Round:
         sim = [c for c in others if c.spec.exe == "simulator_node"]
         sigterm_at, sigkill_at = ESCALATE_S[mode]
         if mode == "normal":
-            wait_all(sim, time.monotonic() + END_EVENT_GRACE_S)
+            wait_all(sim, time.monotonic() + SIM_END_EXIT_S)
             wait_for_idle(self.children)
             t0 = time.monotonic()
             signal_all(others, signal.SIGINT)
@@ -368,6 +374,7 @@ class Round:
             "orchestrator_peak_rss_mb": round(
                 resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
             "exit_codes": {c.spec.fqn: c.rc for c in self.children},
+            "shutdown_signals": {c.spec.fqn: c.signals_sent for c in self.children},
             "bag": str(out / "bag") if self.opts.record else None,
             "events_path": str(out / "events.jsonl"),
             "summary_path": str(out / "summary.json"),

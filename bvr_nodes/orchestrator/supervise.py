@@ -109,6 +109,7 @@ class Child:
         self.rc: int | None = None
         self.maxrss_kb = 0
         self.expected_exit = False  # the simulator's own end, or our shutdown
+        self.signals_sent: list[str] = []  # shutdown signals it got while running (summary)
         self.started_at = time.monotonic()
         # preexec_fn in a process with threads (DDS's, in C++): safe here, the child runs only
         # prctl and getppid (no lock another thread may hold) before its exec.
@@ -139,6 +140,8 @@ class Child:
 
     def signal(self, sig: int) -> None:
         if self.poll() is None:
+            if sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+                self.signals_sent.append(signal.Signals(sig).name)
             with contextlib.suppress(ProcessLookupError, PermissionError):
                 os.killpg(self.pid, sig)  # its session's process group: it and any child
 

@@ -100,3 +100,22 @@ def test_rounds_start_where_bvr_engage_random_geometry_starts() -> None:
         graph = from_dict(Scenario, round_scenario(raw, {"red": "bayes", "blue": "expert"},
                                                    seed, None, random_geometry=True))
         assert random_scenario(base, seed)[0] == graph, seed
+
+
+def test_maneuver_config_reaches_the_bayes_seat_and_a_bad_one_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    climb = {"altitude_m": 10000.0, "speed_mps": 320.0, "row": 0.5}
+    settings = Settings(load_scenario(SCENARIO), MAX_TIME_S, controller="pid",
+                        maneuver_config={"climbing_expansion": climb})
+    scenario = load_scenario(SCENARIO)
+    ai = tournament.make_pilot("bayes", scenario, settings).tactician
+    assert ai.config.climbing_expansion.altitude_m == 10000.0
+    other = tournament.make_pilot("expert", scenario, settings).tactician
+    assert other.config.climbing_expansion.altitude_m == 8000.0  # the library default
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("climbing_expansion: {altitude_m: 10000.0, speed_mps: 320.0}\n")
+    code = tournament.main(["--seats", "bayes,expert", "--rounds", "1", "--controller", "pid",
+                            "--maneuver-config", str(bad), "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == 2 and "--maneuver-config" in err and "row" in err, err
+    assert not (tmp_path / "x").exists()

@@ -50,6 +50,8 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from bvr_nodes.core.common.config import ConfigError, Scenario, load_scenario
 from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.core.simulation.runner import (
@@ -60,6 +62,7 @@ from bvr_nodes.core.simulation.runner import (
     run_engagement,
 )
 from bvr_nodes.core.tactics.doctrines import DOCTRINES, DoctrineConfig, keep_in_radius_m
+from bvr_nodes.core.tactics.maneuvers import ManeuverConfig
 from bvr_nodes.core.tactics.tactic_tables import TacticTables, file_sha256, runtime_path
 from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.core.weapons.engagement import DESTROYED, OPERATOR_ERROR, OUT_OF_AREA
@@ -89,6 +92,7 @@ class Settings:
     | actor_model | the actor's state_dict (``controller`` ``actor``) |
     | network | the ``bayes`` seat's network (``.bif`` with its ``.npz`` beside it, or the ``.npz``) |
     | disengage_when_empty | ``bayes`` / ``expert`` seats disengage when out of missiles |
+    | maneuver_config | ``bayes`` seat: :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys (``--maneuver-config``; the node's ``maneuver_config``); empty: the library defaults |
     """
 
     base: Scenario
@@ -97,6 +101,7 @@ class Settings:
     actor_model: str = dataclasses.field(default_factory=default_actor_path)
     network: str = dataclasses.field(default_factory=lambda: model_path("tactics.bif"))
     disengage_when_empty: bool = False
+    maneuver_config: dict[str, Any] = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,8 +151,10 @@ def make_pilot(seat: str, scenario: Scenario, settings: Settings) -> TacticalPil
     area = DoctrineConfig(area_radius_m=keep_in_radius_m(scenario.rules))
     disengage = True if settings.disengage_when_empty else None  # None: as the network says
     if seat == "bayes":
+        config = (ManeuverConfig.from_dict(settings.maneuver_config)
+                  if settings.maneuver_config else None)
         tactician = Tactician("bayes", _network(settings.network), doctrine_config=area,
-                              disengage_when_empty=disengage)
+                              disengage_when_empty=disengage, config=config)
     elif seat in SEATS:
         tactician = Tactician(seat, doctrine_config=area, disengage_when_empty=disengage)
     else:
@@ -372,6 +379,8 @@ def _settings_doc(settings: Settings, seats: Sequence[str], rounds: int, seed: i
     if "bayes" in seats:
         doc["network"] = {"path": settings.network,
                           "sha256": file_sha256(runtime_path(settings.network))}
+        if settings.maneuver_config:
+            doc["maneuver_config"] = settings.maneuver_config
     return doc
 
 
@@ -451,6 +460,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="actor state_dict (default: shipped php_row.pt)")
     p.add_argument("--network", default=model_path("tactics.bif"),
                    help="network of the bayes seat (default: shipped tactics.bif)")
+    p.add_argument("--maneuver-config", type=Path, default=None, metavar="YAML",
+                   help="ManeuverConfig keys of the bayes seat, as tactics_node's "
+                   "maneuver_config (default: the library defaults)")
     p.add_argument("--disengage-when-empty", action="store_true",
                    help="bayes / expert seats disengage when out of missiles")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
@@ -503,8 +515,16 @@ def main(argv: list[str] | None = None) -> int:
             import ray  # noqa: F401  (optional dependency)
         except ImportError:
             return fail(RAY_HINT)
+    maneuvers: dict[str, Any] = {}
+    if args.maneuver_config is not None:
+        try:
+            maneuvers = yaml.safe_load(args.maneuver_config.read_text(encoding="utf-8")) or {}
+            ManeuverConfig.from_dict(maneuvers)  # checked here, not in every worker
+        except (OSError, yaml.YAMLError, TypeError, ValueError) as exc:
+            return fail(f"--maneuver-config: {args.maneuver_config}: {' '.join(str(exc).split())}")
     settings = Settings(base, float(args.max_time_s or base.max_time_s), args.controller,
-                        str(args.actor_model), str(args.network), args.disengage_when_empty)
+                        str(args.actor_model), str(args.network), args.disengage_when_empty,
+                        maneuvers)
     out = args.out or Path("runs") / (
         f"tournament__s{args.seed}__{datetime.now().strftime('%Y%m%d-%H%M%S')}")
     doc = tournament(args.seats, args.rounds, args.seed, settings, scenario_path, out,

@@ -179,3 +179,25 @@ def test_the_shipped_network_loads_scores_and_escapes_a_missile() -> None:
     warned = Situation(w_missile_warning=True, s_radar_track=True, s_d=0.3, s_h=0.0, s_v=0.0,
                        s_a=0.0, missile_bearing_rad=1.0, own_heading_rad=1.0)
     assert tac.decide(warned, 0).maneuver is Maneuver.TAIL_ESCAPE
+
+
+def test_fire_zone_holds_the_shot_until_the_range_is_inside_it() -> None:
+    """``fire_zone`` 1 fires on the cue alone (the paper); below 1 the weapon launch also
+    needs ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot, from the launch-zone table."""
+    from bvr_nodes.core.tactics.doctrines import shot_ranges_m
+
+    cue = dict(s_radar_track=True, l_launch_cue=True, own_heading_rad=1.0,
+               own_altitude_m=8000.0, v_a_mps=300.0, phi_t_rad=math.pi)  # target nose on
+    r_max, r_ne = shot_ranges_m(Situation(**cue, delta_d_m=30000.0))
+    assert 0.0 < r_ne < r_max
+    half = ManeuverConfig(fire_zone=0.5)
+    mid = r_ne + 0.5 * (r_max - r_ne)
+    for d, default_fires, half_fires in ((r_max - 100.0, True, False), (mid + 100.0, True, False),
+                                         (mid - 100.0, True, True), (r_ne - 100.0, True, True)):
+        s = Situation(**cue, delta_d_m=d)
+        assert setpoint(Maneuver.WEAPON_LAUNCH, s, ManeuverConfig()).fire is default_fires, d
+        assert setpoint(Maneuver.WEAPON_LAUNCH, s, half).fire is half_fires, d
+    no_track = Situation(**{**cue, "s_radar_track": False}, delta_d_m=r_ne - 100.0)
+    assert not setpoint(Maneuver.WEAPON_LAUNCH, no_track, half).fire
+    with pytest.raises(ValueError, match="fire_zone"):
+        ManeuverConfig.from_dict({"fire_zone": 1.5})

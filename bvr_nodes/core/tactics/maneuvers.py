@@ -122,6 +122,7 @@ class ManeuverConfig:
     | offset_angle_rad | rad | π/6 | offset guidance: heading = G_az + this (Table 1) |
     | s_amplitude_rad | rad | π/4 | S maneuver: heading offset either side of the base |
     | s_period_s | s | 60 | S maneuver: one full left-right cycle |
+    | fire_zone | - | 1 | weapon launch: fire only when ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot now (:func:`~bvr_nodes.core.tactics.doctrines.shot_ranges_m`); 1 = on the cue alone (the paper), 0 = inside R_ne |
 
     (*) The default is the scenario origin, which lies between the two start points.
     """
@@ -138,6 +139,7 @@ class ManeuverConfig:
     offset_angle_rad: float = field(default=math.pi / 6.0, metadata=_rng(-math.pi, math.pi))
     s_amplitude_rad: float = field(default=math.pi / 4.0, metadata=_rng(0.0, math.pi / 2.0))
     s_period_s: float = field(default=60.0, metadata=_rng(1.0, 3600.0))
+    fire_zone: float = field(default=1.0, metadata=_rng(0.0, 1.0))
 
     @classmethod
     def from_dict(cls, data: typing.Mapping[str, typing.Any]) -> ManeuverConfig:
@@ -261,5 +263,18 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
         altitude_m=_first_finite(situation.own_altitude_m, hold.altitude_m),
         speed_mps=_first_finite(situation.v_a_mps, hold.speed_mps),
         row=config.weapon_launch.row,
-        fire=bool(situation.l_launch_cue and not situation.g_datalink_guidance),
+        fire=bool(situation.l_launch_cue and not situation.g_datalink_guidance
+                  and inside_fire_zone(situation, config.fire_zone)),
     )
+
+
+def inside_fire_zone(situation: Situation, fire_zone: float) -> bool:
+    """ΔD ≤ R_ne + ``fire_zone`` · (R_max − R_ne) of own shot now; always true for
+    ``fire_zone`` ≥ 1 (the cue decides alone), false without a track or zones."""
+    if fire_zone >= 1.0:
+        return True
+    from bvr_nodes.core.tactics.doctrines import shot_ranges_m  # doctrines import this module
+
+    r_max, r_ne = shot_ranges_m(situation)
+    reach = r_ne + fire_zone * (r_max - r_ne)
+    return bool(math.isfinite(reach) and situation.delta_d_m <= reach)

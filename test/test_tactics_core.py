@@ -201,3 +201,19 @@ def test_fire_zone_holds_the_shot_until_the_range_is_inside_it() -> None:
     assert not setpoint(Maneuver.WEAPON_LAUNCH, no_track, half).fire
     with pytest.raises(ValueError, match="fire_zone"):
         ManeuverConfig.from_dict({"fire_zone": 1.5})
+
+
+def test_escape_offset_turns_the_drag_into_a_beam_on_the_nearer_side() -> None:
+    warned = dict(w_missile_warning=True, missile_bearing_rad=0.0, own_altitude_m=6000.0,
+                  v_a_mps=300.0)
+    drag = setpoint(Maneuver.TAIL_ESCAPE, Situation(**warned, own_heading_rad=2.0),
+                    ManeuverConfig())
+    assert drag.heading_rad == pytest.approx(math.pi)  # M_az + π (Table 1)
+    beam = ManeuverConfig(escape_offset_rad=math.pi / 2.0)
+    for own, expected in ((1.0, math.pi / 2.0), (5.0, 3.0 * math.pi / 2.0)):
+        sp = setpoint(Maneuver.TAIL_ESCAPE, Situation(**warned, own_heading_rad=own), beam)
+        assert sp.heading_rad == pytest.approx(expected), own
+    # No missile bearing: away from the launcher's track, as without the offset.
+    track = Situation(w_missile_warning=True, s_radar_track=True, target_bearing_rad=1.0,
+                      own_heading_rad=0.0, own_altitude_m=6000.0, v_a_mps=300.0)
+    assert setpoint(Maneuver.TAIL_ESCAPE, track, beam).heading_rad == pytest.approx(1.0 + math.pi)

@@ -122,6 +122,7 @@ class ManeuverConfig:
     | offset_angle_rad | rad | π/6 | offset guidance: heading = G_az + this (Table 1) |
     | s_amplitude_rad | rad | π/4 | S maneuver: heading offset either side of the base |
     | s_period_s | s | 60 | S maneuver: one full left-right cycle |
+    | escape_offset_rad | rad | 0 | tail escape from a warned missile: heading M_az + π ± this, the side nearer own heading; 0 = drag (Table 1), π/2 = beam (a notch) |
     | fire_zone | - | 1 | weapon launch: fire only when ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot now (:func:`~bvr_nodes.core.tactics.doctrines.shot_ranges_m`); 1 = on the cue alone (the paper), 0 = inside R_ne |
 
     (*) The default is the scenario origin, which lies between the two start points.
@@ -139,6 +140,7 @@ class ManeuverConfig:
     offset_angle_rad: float = field(default=math.pi / 6.0, metadata=_rng(-math.pi, math.pi))
     s_amplitude_rad: float = field(default=math.pi / 4.0, metadata=_rng(0.0, math.pi / 2.0))
     s_period_s: float = field(default=60.0, metadata=_rng(1.0, 3600.0))
+    escape_offset_rad: float = field(default=0.0, metadata=_rng(0.0, math.pi / 2.0))
     fire_zone: float = field(default=1.0, metadata=_rng(0.0, 1.0))
 
     @classmethod
@@ -248,6 +250,8 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
     if m is Maneuver.TAIL_ESCAPE:
         # Run from the missile; without its bearing, from the launcher's track.
         away = _first_finite(situation.missile_bearing_rad + math.pi, t_az + math.pi, own)
+        if config.escape_offset_rad > 0.0 and math.isfinite(situation.missile_bearing_rad):
+            away = _nearer(own, away + config.escape_offset_rad, away - config.escape_offset_rad)
         return _fly(config.tail_escape, away)
     if m is Maneuver.OFFSET_GUIDANCE:
         off = config.offset_angle_rad
@@ -266,6 +270,14 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
         fire=bool(situation.l_launch_cue and not situation.g_datalink_guidance
                   and inside_fire_zone(situation, config.fire_zone)),
     )
+
+
+def _nearer(own: float, a: float, b: float) -> float:
+    """Of headings ``a`` and ``b``, the one fewer radians from ``own`` (``a`` without own)."""
+    if not math.isfinite(own):
+        return a
+    turn = lambda h: abs(math.remainder(h - own, 2.0 * math.pi))
+    return b if turn(b) < turn(a) else a
 
 
 def inside_fire_zone(situation: Situation, fire_zone: float) -> bool:

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from bvr_nodes.core.sensing import fuzzy
+from bvr_nodes.core.tactics.maneuvers import ManeuverConfig
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
+from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.models import model_path
 from bvr_nodes.training import improve_tactics as it
 from bvr_nodes.training.dataset import read_rows
@@ -137,6 +139,20 @@ def test_train_tactics_records_how_the_network_flies(tmp_path):
     assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "b"),
                                "--no-keep-in-area"]) == 0
     assert json.loads((tmp_path / "b.json").read_text())["keep_in_area"] is False
+    # The maneuver parameters it is to be flown with travel in the metadata to the Tactician.
+    flies = tmp_path / "flies.yaml"
+    flies.write_text("fire_zone: 0.5\nescape_offset_rad: 1.5\n")
+    assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "c"),
+                               "--maneuver-config", str(flies)]) == 0
+    assert json.loads((tmp_path / "c.json").read_text())["maneuvers"] == {
+        "fire_zone": 0.5, "escape_offset_rad": 1.5}
+    ai = Tactician.from_network(tmp_path / "c.bif")
+    assert ai.config.fire_zone == 0.5 and ai.config.escape_offset_rad == 1.5
+    assert Tactician.from_network(tmp_path / "a.bif").config == ManeuverConfig()
+    flies.write_text("fire_zone: 2.0\n")
+    assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "d"),
+                               "--maneuver-config", str(flies)]) == 2
+    assert not (tmp_path / "d.json").exists()
 
 
 def test_round_cache_is_keyed_on_the_scenario_content(tmp_path, monkeypatch):

@@ -42,11 +42,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from bvr_nodes.core.common.config import ConfigError
 from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.tactics.bayes import PriorConfig, TacticSelector
-from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
+from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, ManeuverConfig
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 from bvr_nodes.models import model_path
 from bvr_nodes.training.dataset import read_rows
@@ -166,8 +167,12 @@ def round_trip(selector: TacticSelector, paths: Mapping[str, Path],
 def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
           prior: PriorConfig | None = None, seed: int = 0, command: str = "",
           round_trip_rows: int = 2000, disengage_when_empty: bool | None = None,
-          keep_in_area: bool | None = None) -> dict[str, Any]:
-    """Fit on the train split, evaluate on the test split, save; returns the metadata."""
+          keep_in_area: bool | None = None,
+          maneuvers: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Fit on the train split, evaluate on the test split, save; returns the metadata.
+    ``maneuvers``: :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys the network
+    is to be flown with (metadata ``maneuvers``, read by the Tactician); ``None``: the
+    defaults."""
     dataset_dir = Path(dataset_dir)
     sidecar_path = dataset_dir / "dataset.json"
     try:
@@ -215,6 +220,7 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
             if disengage_when_empty is None else disengage_when_empty),
         "keep_in_area": bool(sidecar.get("tactics", {}).get("keep_in_area", False)
                              if keep_in_area is None else keep_in_area),
+        **({"maneuvers": dict(maneuvers)} if maneuvers else {}),
         "evaluation": evaluation,
         "train_rows": len(train_rows), "test_rows": len(test_rows),
         "train_engagements": len({r["engagement"] for r in train_rows}),
@@ -241,6 +247,18 @@ def _table(ev: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _maneuver_config(path: str | None) -> dict[str, Any] | None:
+    """The ``--maneuver-config`` mapping, checked; ``ConfigError`` naming the file."""
+    if path is None:
+        return None
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}
+        ManeuverConfig.from_dict(data)
+    except (OSError, yaml.YAMLError, TypeError, ValueError) as exc:
+        raise ConfigError(f"--maneuver-config: {path}: {' '.join(str(exc).split())}") from exc
+    return data
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console script ``bvr-train-tactics``: 0 on success (target met or not), 2 on bad input."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -259,15 +277,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--keep-in-area", action=argparse.BooleanOptionalAction, default=None,
                     help="record that the network flies with the area keep-in (default: as the "
                     "dataset's labels were flown)")
+    ap.add_argument("--maneuver-config", default=None, metavar="YAML",
+                    help="ManeuverConfig keys the network is to be flown with (recorded in its "
+                    "metadata, as tactics_node's maneuver_config; default: the library defaults)")
     args = ap.parse_args(argv)
     command = " ".join(["bvr-train-tactics", *(sys.argv[1:] if argv is None else argv)])
     try:
         prior = PriorConfig.from_dict({"prior_type": args.prior,
                                        "pseudo_count": args.pseudo_count,
                                        "backoff_weight": args.backoff_weight})
+        maneuvers = _maneuver_config(args.maneuver_config)
         meta = train(args.dataset, args.out, prior, args.seed, command,
                      disengage_when_empty=args.disengage_when_empty,
-                     keep_in_area=args.keep_in_area)
+                     keep_in_area=args.keep_in_area, maneuvers=maneuvers)
     except ConfigError as exc:
         print(f"bvr-train-tactics: {exc}", file=sys.stderr)
         return 2

@@ -161,7 +161,7 @@ class Tactician:
     | policy | ``bayes`` | ``bayes``, ``expert`` or a doctrine (:data:`POLICIES`) |
     | selector | ``None`` | the network (:class:`TacticModel`); required for ``bayes``, ignored otherwise |
     | soft_evidence | false | ``bayes``: the scores as membership degrees (virtual evidence) |
-    | config | :class:`ManeuverConfig` defaults (a doctrine: its own) | maneuver library parameters |
+    | config | ``None`` | maneuver library parameters (:class:`ManeuverConfig`); ``None``: a doctrine's own, a network's from its metadata (``maneuvers``, as it was chosen to be flown), else the defaults |
     | decision_period_s | 1.0 | sim s between decisions, [0, 600]; 0 = every step |
     | hysteresis | 0.1 | posterior margin to switch, [0, 1] |
     | doctrine_config | :class:`~bvr_nodes.core.tactics.doctrines.DoctrineConfig` defaults | doctrines and the disengage: operational area, memory |
@@ -194,10 +194,19 @@ class Tactician:
         self.doctrine_config = doctrine_config or doctrines.DoctrineConfig()
         self.doctrine = (doctrines.make_doctrine(policy, self.doctrine_config)
                          if policy in doctrines.DOCTRINES else None)
-        default = self.doctrine.maneuvers if self.doctrine is not None else ManeuverConfig()
-        self.config = config or default
-        # Unset: as the network says it is flown (its metadata), else off.
+        # Unset: as the network says it is flown (its metadata), else off / the defaults.
         flies = getattr(self.selector, "metadata", None) or {}
+        if self.doctrine is not None:
+            default = self.doctrine.maneuvers
+        elif flies.get("maneuvers"):
+            try:
+                default = ManeuverConfig.from_dict(flies["maneuvers"])
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"selector: the network's metadata key 'maneuvers': {exc}"
+                                 ) from exc
+        else:
+            default = ManeuverConfig()
+        self.config = config or default
         if disengage_when_empty is None:
             disengage_when_empty = flies.get("disengage_when_empty", False)
         if keep_in_area is None:

@@ -91,6 +91,12 @@ def test_schedule_and_wilson() -> None:
     lo, hi = wilson(5, 10)
     assert (round(lo, 4), round(hi, 4)) == (0.2366, 0.7634)
     assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == pytest.approx(1.0)
+    # W − L per round: 8 / 84 / 8 is even, 25 / 70 / 5 is ahead with 0 outside the interval.
+    assert tournament.net_score(8, 84, 8) == pytest.approx((0.0, -0.0784, 0.0784), abs=1e-4)
+    mean, lo, hi = tournament.net_score(25, 70, 5)
+    assert mean == pytest.approx(0.20) and 0.0 < lo < mean < hi
+    assert tournament.net_score(0, 0, 0) == (0.0, -1.0, 1.0)
+    assert tournament.net_score(10, 0, 0) == (1.0, 1.0, 1.0)
 
 
 def test_rounds_start_where_bvr_engage_random_geometry_starts() -> None:

@@ -26,7 +26,7 @@ Outputs (``--out``):
 | path | content |
 | --- | --- |
 | ``results.json`` | settings and every round: seeds, seats by colour, outcome, status, kills, losses by kind, launches (time, range), hits, misses with reasons, sim time (no wall time) |
-| ``table.md`` | per pairing and seat: W/D/L, win rate, kills, engagement losses (destroyed by a missile), operator errors (crashes without a missile) per round with Wilson 95 % intervals; out of area, exchange ratio, launches, hit rate, mean launch range; per seat over all pairings; miss reasons |
+| ``table.md`` | per pairing and seat: W/D/L, W − L per round, win rate, kills, engagement losses (destroyed by a missile), operator errors (crashes without a missile) per round with Wilson 95 % intervals; out of area, exchange ratio, launches, hit rate, mean launch range; per seat over all pairings; miss reasons |
 | ``timing.json`` | wall time per round and in all, backend, workers (what differs between runs) |
 | ``acmi/round_<i>.acmi`` | Tacview files of the first game of the first ``--acmi`` pairings |
 
@@ -255,6 +255,23 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
+def net_score(wins: int, draws: int, losses: int, z: float = Z95) -> tuple[float, float, float]:
+    """(mean, low, high) of W − L per round: each round scores +1 / 0 / −1, the interval is
+    the normal one of that mean (``(0, -1, 1)`` without rounds)."""
+    n = wins + draws + losses
+    if n <= 0:
+        return 0.0, -1.0, 1.0
+    mean = (wins - losses) / n
+    var = max((wins + losses) / n - mean * mean, 0.0)
+    half = z * math.sqrt(var / n)
+    return mean, max(-1.0, mean - half), min(1.0, mean + half)
+
+
+def _net(wins: int, draws: int, losses: int) -> str:
+    mean, lo, hi = net_score(wins, draws, losses)
+    return f"{mean:+.2f} [{lo:+.2f}, {hi:+.2f}]"
+
+
 def _rate(k: int, n: int) -> str:
     lo, hi = wilson(k, n)
     return f"{k / n if n else 0.0:.2f} [{lo:.2f}, {hi:.2f}]"
@@ -311,14 +328,15 @@ class SeatStats:
             exchange = "inf" if self.kills else "-"
         mean_range = (f"{sum(self.launch_ranges_m) / len(self.launch_ranges_m) / 1000.0:.1f}"
                       if self.launch_ranges_m else "-")
-        return [str(n), f"{self.wins}/{self.draws}/{self.losses}", _rate(self.wins, n),
+        return [str(n), f"{self.wins}/{self.draws}/{self.losses}",
+                _net(self.wins, self.draws, self.losses), _rate(self.wins, n),
                 _rate(self.kills, n), _rate(self.destroyed, n), _rate(self.operator_errors, n),
                 f"{self.out_of_area / n if n else 0.0:.2f}", exchange,
                 f"{self.launches / n if n else 0.0:.2f}",
                 _rate(self.hits, self.launches) if self.launches else "-", mean_range]
 
 
-STAT_HEADER = ["rounds", "W/D/L", "win rate [95 %]", "kills / round [95 %]",
+STAT_HEADER = ["rounds", "W/D/L", "W − L / round [95 %]", "win rate [95 %]", "kills / round [95 %]",
                "engagement losses / round [95 %]", "operator errors / round [95 %]",
                "out of area / round", "exchange ratio", "launches / round", "hit rate [95 %]",
                "mean launch range km"]
@@ -356,7 +374,8 @@ def table_md(doc: dict) -> str:
             f"seeds {st['seed']}..{st['seed'] + max(st['rounds'] - 1, 0) // 2} (each geometry "
             f"flown with both colour assignments), {st['max_time_s']:g} s, controller "
             f"{st['controller']}\n\n"
-            "Rates per round with Wilson 95 % intervals. Engagement loss: destroyed by a "
+            "Rates per round with Wilson 95 % intervals; W − L per round (a win +1, a loss −1) "
+            "with the normal 95 % interval of its mean. Engagement loss: destroyed by a "
             "missile; operator error: crashed without one; exchange ratio: kills / engagement "
             "losses; hit rate: hits / launches.\n")
     return (head + "\n## Per pairing\n\n" + _markdown(["pairing", "seat", *STAT_HEADER], per_pair)

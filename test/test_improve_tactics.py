@@ -148,7 +148,10 @@ def test_train_tactics_records_how_the_network_flies(tmp_path):
         "fire_zone": 0.5, "escape_offset_rad": 1.5}
     ai = Tactician.from_network(tmp_path / "c.bif")
     assert ai.config.fire_zone == 0.5 and ai.config.escape_offset_rad == 1.5
-    assert Tactician.from_network(tmp_path / "a.bif").config == ManeuverConfig()
+    # Unset, it is as the learner flew: the start network's parameters (the shipped AI's).
+    start = TacticTables.load(model_path("tactics.bif")).metadata.get("maneuvers") or {}
+    assert meta.get("maneuvers", {}) == start
+    assert Tactician.from_network(tmp_path / "a.bif").config == ManeuverConfig.from_dict(start)
     flies.write_text("fire_zone: 2.0\n")
     assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "d"),
                                "--maneuver-config", str(flies)]) == 2

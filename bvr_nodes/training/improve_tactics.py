@@ -315,8 +315,11 @@ DATASET_COLUMNS: tuple[str, ...] = (*ds.COLUMNS, *EXTRA_COLUMNS)
 def write_dataset(out_dir: Path, train: Sequence[Mapping[str, Any]],
                   test: Sequence[Mapping[str, Any]], teacher: Mapping[str, str],
                   half_life_s: float, miss_cost: float,
-                  sidecar: Mapping[str, Any]) -> dict[str, Any]:
-    """The rounds' samples as a ``bvr-make-dataset`` dataset labelled by ``teacher``."""
+                  sidecar: Mapping[str, Any],
+                  maneuvers: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The rounds' samples as a ``bvr-make-dataset`` dataset labelled by ``teacher``; its
+    ``tactics`` say how the learner flew (``maneuver_config``: its maneuver parameters, which
+    ``bvr-train-tactics`` records with the network fitted to it)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "dataset.csv"
     counts: dict[str, Counter] = {"train": Counter(), "test": Counter()}
@@ -339,7 +342,8 @@ def write_dataset(out_dir: Path, train: Sequence[Mapping[str, Any]],
            "labeller": "outcome_teacher",
            "tactics": {"policy": "bayes", "disengage_when_empty": True, "keep_in_area": True,
                        "decision_period_s": ds._GATE.decision_period_s,
-                       "hysteresis": ds._GATE.hysteresis},
+                       "hysteresis": ds._GATE.hysteresis,
+                       **({"maneuver_config": dict(maneuvers)} if maneuvers else {})},
            "rows": {p: int(sum(c.values())) for p, c in counts.items()},
            "maneuvers": {p: dict(sorted(c.items())) for p, c in counts.items()},
            "split": {"train": sorted(r["index"] for r in train),
@@ -463,13 +467,18 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     network, teacher = str(start), {}
+    # The learner flies as the start network says (its metadata), and so does every refit.
+    try:
+        flies = dict(_tables(str(start)).metadata.get("maneuvers") or {})
+    except ValueError as exc:
+        raise ConfigError(f"--start: {exc}") from exc
     every: list[dict[str, Any]] = []
     history = []
     settings = {"command": command, "start": str(start), "opponents": list(opponents),
                 "holdout": list(holdout), "epsilon": epsilon, "hold_s": hold_s,
                 "half_life_s": half_life_s, "miss_cost": miss_cost, "min_rounds": min_rounds, "z": z, "seed": seed,
                 "rounds": rounds, "iterations": iterations, "holdout_rounds": holdout_rounds,
-                "max_time_s": max_time_s, "actor_model": actor_model,
+                "max_time_s": max_time_s, "actor_model": actor_model, "maneuver_config": flies,
                 "scenario": scenario or "config/scenario_default.yaml (package default)"}
     for i in range(iterations):
         jobs = _jobs(len(every), rounds, seed + i * rounds, opponents, network, epsilon,
@@ -485,7 +494,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
         test = [r for r in every if r["index"] % 5 == 0]
         train_part = [r for r in every if r["index"] % 5 != 0]
         write_dataset(it_dir / "dataset", train_part, test, teacher, half_life_s, miss_cost,
-                      {"settings": settings, "iteration": i})
+                      {"settings": settings, "iteration": i}, flies)
         train(it_dir / "dataset", it_dir / "network", command=command)
         network = str(it_dir / "network.bif")
         rep = {"iteration": i, "record": record(results), "changes": changes,
@@ -509,7 +518,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
     summary = {"settings": settings, "iterations": history, "holdout_record": record(held),
                "teacher_overrides": len(teacher), "wall_time_s": round(time.perf_counter() - t0, 1)}
     write_dataset(out / "dataset", every, held, teacher, half_life_s, miss_cost,
-                  {"settings": settings, "summary": summary})
+                  {"settings": settings, "summary": summary}, flies)
     (out / "teacher.json").write_text(json.dumps(
         {"format": "bvr_nodes.tactic_teacher", "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
          "overrides": dict(sorted(teacher.items()))}, indent=1) + "\n", encoding="utf-8")

@@ -171,7 +171,8 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
           maneuvers: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Fit on the train split, evaluate on the test split, save; returns the metadata.
     ``maneuvers``: :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys the network
-    is to be flown with (metadata ``maneuvers``, read by the Tactician); ``None``: the
+    is to be flown with (metadata ``maneuvers``, read by the Tactician); ``None``: as the
+    dataset's labels were flown (its sidecar's ``tactics.maneuver_config``), else the
     defaults."""
     dataset_dir = Path(dataset_dir)
     sidecar_path = dataset_dir / "dataset.json"
@@ -220,7 +221,9 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
             if disengage_when_empty is None else disengage_when_empty),
         "keep_in_area": bool(sidecar.get("tactics", {}).get("keep_in_area", False)
                              if keep_in_area is None else keep_in_area),
-        **({"maneuvers": dict(maneuvers)} if maneuvers else {}),
+        **({"maneuvers": dict(flown)} if (flown := maneuvers if maneuvers is not None else
+                                          sidecar.get("tactics", {}).get("maneuver_config"))
+           else {}),
         "evaluation": evaluation,
         "train_rows": len(train_rows), "test_rows": len(test_rows),
         "train_engagements": len({r["engagement"] for r in train_rows}),
@@ -279,7 +282,8 @@ def main(argv: list[str] | None = None) -> int:
                     "dataset's labels were flown)")
     ap.add_argument("--maneuver-config", default=None, metavar="YAML",
                     help="ManeuverConfig keys the network is to be flown with (recorded in its "
-                    "metadata, as tactics_node's maneuver_config; default: the library defaults)")
+                    "metadata, as tactics_node's maneuver_config; default: as the dataset's "
+                    "labels were flown, else the library defaults)")
     args = ap.parse_args(argv)
     command = " ".join(["bvr-train-tactics", *(sys.argv[1:] if argv is None else argv)])
     try:

@@ -304,19 +304,22 @@ def test_pace_holds_lockstep_to_a_multiple_of_real_time(tmp_path, start_node, pi
     assert all(t - arrived[0] >= k * 0.2 / 20.0 - 0.05 for k, t in arrived.items())
 
 
-def test_a_signal_in_a_nodes_teardown_is_ignored_and_the_handler_comes_back() -> None:
-    """The teardown of every node runs in ``signals_ignored``: the orchestrator's SIGINT to a
-    simulator still tearing down after its end event must not raise inside ``destroy_node``."""
-    import os
-    import signal
+def test_a_signal_in_a_nodes_teardown_is_ignored() -> None:
+    """Every node's teardown starts with ``ignore_exit_signals``: the orchestrator's SIGINT to
+    a simulator still tearing down after its end event must not raise in ``destroy_node``.
+    In a child process, so that this one keeps its handlers."""
+    import subprocess
+    import sys
 
-    from bvr_nodes.nodes import signals_ignored
-
-    with signals_ignored():
-        os.kill(os.getpid(), signal.SIGINT)
-        os.kill(os.getpid(), signal.SIGTERM)
-        time.sleep(0.05)  # a pending KeyboardInterrupt would be raised here
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    with pytest.raises(KeyboardInterrupt):
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(0.05)
+    code = ("import os, signal, time\n"
+            "from bvr_nodes.nodes import ignore_exit_signals\n"
+            "ignore_exit_signals()\n"
+            "os.kill(os.getpid(), signal.SIGINT); os.kill(os.getpid(), signal.SIGTERM)\n"
+            "time.sleep(0.1)\n"
+            "print('torn down')\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60, check=False)
+    assert done.returncode == 0 and done.stdout.strip() == "torn down", done.stderr
+    without = subprocess.run([sys.executable, "-c", code.replace("ignore_exit_signals()\n", "")],
+                             capture_output=True, text=True, timeout=60, check=False)
+    assert without.returncode != 0  # the same signals end a process that does not ignore them

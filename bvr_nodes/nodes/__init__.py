@@ -7,7 +7,6 @@ package's installed data (``share/bvr_nodes``).
 
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import sys
@@ -105,27 +104,21 @@ def spin_node(factory, name: str, args: list[str] | None = None,
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        with signals_ignored():
-            executor.shutdown()
-            node.destroy_node()
-            rclpy.try_shutdown()
+        ignore_exit_signals()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
     return 0
 
 
-@contextlib.contextmanager
-def signals_ignored():
-    """SIGINT and SIGTERM ignored inside (a node's teardown): a second signal there — the
-    orchestrator's SIGTERM to a slow exit, a user's second Ctrl-C — would raise in the middle
-    of ``destroy_node`` and end the process with a traceback and an unclean status. SIGKILL
-    still ends a teardown that hangs. A handler installed outside Python (rclpy's, in C++;
-    ``signal.signal`` returns ``None`` for it) is not restored: the process is ending."""
-    old = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, handler in old.items():
-            if handler is not None:
-                signal.signal(sig, handler)
+def ignore_exit_signals() -> None:
+    """SIGINT and SIGTERM ignored from now on: called where a node's teardown begins. A second
+    signal there (the orchestrator's SIGTERM to a slow exit, a user's second Ctrl-C) would
+    raise in the middle of ``destroy_node`` and end the process with a traceback and an
+    unclean status. SIGKILL still ends a teardown that hangs. Nothing is restored: the process
+    is ending (a restored handler would reopen the window until it exits)."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
 
 
 #: Wall seconds of one spin slice of :func:`spin_node` (then it checks the context).

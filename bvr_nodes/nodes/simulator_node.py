@@ -92,7 +92,7 @@ from bvr_nodes.core.flight.aircraft import AGENT_DT_S, Command
 from bvr_nodes.core.flight.safety import safe_command
 from bvr_nodes.core.simulation.world import Event, World
 from bvr_nodes.core.weapons import engagement
-from bvr_nodes.nodes import convert, qos, share_path, signals_ignored
+from bvr_nodes.nodes import convert, ignore_exit_signals, qos, share_path
 
 MODES = ("lockstep", "realtime")
 COUNTERS = ("rejected", "clamped", "timeouts", "stale", "watchdog", "resent")
@@ -543,7 +543,7 @@ class SimulatorNode(Node):
 def main(args: list[str] | None = None) -> int:
     """Console script ``simulator_node``: 0 when the engagement ended (also if a signal came
     after its end, while the end event was being acknowledged), 2 on a config error, 130 when
-    interrupted. The teardown ignores further signals (:func:`signals_ignored`)."""
+    interrupted. The teardown ignores further signals (:func:`ignore_exit_signals`)."""
     os.environ.setdefault("JSBSIM_DEBUG", "0")  # no JSBSim banner on stdout per aircraft
     rclpy.init(args=args)
     node = None
@@ -561,10 +561,10 @@ def main(args: list[str] | None = None) -> int:
             print(f"simulator_node: {node.summary()}", file=sys.stderr)
         return 130
     finally:
-        with signals_ignored():
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
+        ignore_exit_signals()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
 
 
 if __name__ == "__main__":

@@ -52,3 +52,14 @@ for c in A A-k G-k F-k DF-k; do
   net="$out/net_plain/tactics.bif"; [ "$c" != "${c%-k}" ] && net="$out/net_k/tactics.bif"
   play "$c" 100 600 "$net"
 done
+# Which part does what, on Experiment 2's seeds (0-49) and all four opponents: the keep-in
+# alone, the held shot alone (docs/experiment2_session7/keepin_only, firezone_only). Session 7
+# flew these on the previous expert network's tables (its .json edited for the keep-in).
+for part in keepin_only:net_k:A firezone_only:net_plain:G; do
+  IFS=: read -r name net cfg <<< "$part"
+  [ -f "$out/$name/table.md" ] && continue
+  .venv/bin/bvr-tournament --focus bayes --rounds 100 --disengage-when-empty --acmi 0 \
+    --no-progress --network "$out/$net/tactics.bif" --maneuver-config "$out/configs/$cfg.yaml" \
+    --out "$out/$name" > /dev/null
+  echo "$name: $out/$name/table.md"
+done

@@ -50,8 +50,6 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from bvr_nodes.core.common.config import ConfigError, Scenario, load_scenario
 from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.core.simulation.runner import (
@@ -62,7 +60,7 @@ from bvr_nodes.core.simulation.runner import (
     run_engagement,
 )
 from bvr_nodes.core.tactics.doctrines import DOCTRINES, DoctrineConfig, keep_in_radius_m
-from bvr_nodes.core.tactics.maneuvers import ManeuverConfig
+from bvr_nodes.core.tactics.maneuvers import ManeuverConfig, load_maneuver_config
 from bvr_nodes.core.tactics.tactic_tables import TacticTables, file_sha256, runtime_path
 from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.core.weapons.engagement import DESTROYED, OPERATOR_ERROR, OUT_OF_AREA
@@ -537,10 +535,9 @@ def main(argv: list[str] | None = None) -> int:
     maneuvers: dict[str, Any] = {}
     if args.maneuver_config is not None:
         try:
-            maneuvers = yaml.safe_load(args.maneuver_config.read_text(encoding="utf-8")) or {}
-            ManeuverConfig.from_dict(maneuvers)  # checked here, not in every worker
-        except (OSError, yaml.YAMLError, TypeError, ValueError) as exc:
-            return fail(f"--maneuver-config: {args.maneuver_config}: {' '.join(str(exc).split())}")
+            maneuvers = load_maneuver_config(args.maneuver_config)  # here, not in every worker
+        except ConfigError as exc:
+            return fail(f"--maneuver-config: {exc}")
     settings = Settings(base, float(args.max_time_s or base.max_time_s), args.controller,
                         str(args.actor_model), str(args.network), args.disengage_when_empty,
                         maneuvers)

@@ -44,7 +44,6 @@ import json
 import sys
 from pathlib import Path
 
-import yaml
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
@@ -54,7 +53,12 @@ from sensor_msgs.msg import JointState
 from bvr_nodes.core.common.config import ConfigError, to_dict
 from bvr_nodes.core.sensing.situation import Situation
 from bvr_nodes.core.tactics.doctrines import DoctrineConfig
-from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, ManeuverConfig, Setpoint
+from bvr_nodes.core.tactics.maneuvers import (
+    MANEUVER_NAMES,
+    ManeuverConfig,
+    Setpoint,
+    load_maneuver_config,
+)
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 from bvr_nodes.core.tactics.tactics import (
     DECISION_PERIOD_RANGE_S,
@@ -185,14 +189,11 @@ def _load_network(path: str) -> TacticTables:
 
 def _load_maneuver_config(path: str) -> ManeuverConfig | None:
     if not path:
-        return None  # the policy's own: the library defaults, or a doctrine's
+        return None  # the policy's own: the network's, a doctrine's or the library defaults
     try:
-        with open(path, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh)
-        return ManeuverConfig.from_dict({} if data is None else data)
-    except (OSError, yaml.YAMLError, TypeError, ValueError) as exc:
-        detail = " ".join(str(exc).split())  # one line, whatever the YAML error spans
-        raise ConfigError(f"parameter maneuver_config: {path}: {detail}") from exc
+        return ManeuverConfig.from_dict(load_maneuver_config(path))
+    except ConfigError as exc:
+        raise ConfigError(f"parameter maneuver_config: {exc}") from exc
 
 
 def main(args: list[str] | None = None) -> int:

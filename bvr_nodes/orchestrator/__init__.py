@@ -109,7 +109,7 @@ Modules (each imports only those above it in this table):
 | :mod:`~bvr_nodes.orchestrator.supervise` | node processes (death signal, signals, reaping, idling) and the round's files (atomic writes, disk reserve) | ``DRAIN_WINDOW_S``, ``DRAIN_IDLE_SHARE``, ``DRAIN_MAX_S``, ``RESERVE_BYTES``, ``RESERVE_NAME``, ``DISK_LOW_BYTES``, ``PDEATHSIG``, ``PR_SET_PDEATHSIG``, ``Child``, ``signal_all``, ``wait_all``, ``escalate``, ``wait_for_idle``, ``write_atomic``, ``os_error_text``, ``disk_note``, ``hold_reserve``, ``release_reserve`` |
 | :mod:`~bvr_nodes.orchestrator.summary` | what the event log says: summary, deterministic events, Table 5, the printed lines | ``WALL_CLOCK_STATS``, ``DELIVERY_COUNTERS``, ``summarise``, ``deterministic_events``, ``table5``, ``markdown_table``, ``summary_text`` |
 | :mod:`~bvr_nodes.orchestrator.ros_side` | the orchestrator's own rclpy participant | ``_RosSide`` |
-| :mod:`~bvr_nodes.orchestrator.round` | one round, start to summary | ``ESCALATE_S``, ``SIM_EXIT_WAIT_S``, ``JOIN_SETTLE_S``, ``JOIN_FROZEN_MAX_S``, ``END_EVENT_GRACE_S``, ``Round``, ``external_seat_help`` |
+| :mod:`~bvr_nodes.orchestrator.round` | one round, start to summary | ``ESCALATE_S``, ``SIM_EXIT_WAIT_S``, ``SIM_END_EXIT_S``, ``JOIN_SETTLE_S``, ``JOIN_FROZEN_MAX_S``, ``END_EVENT_GRACE_S``, ``Round``, ``external_seat_help`` |
 | :mod:`~bvr_nodes.orchestrator.cli` | the console script: flags, rounds loop, exit status, Table 5 files | ``parse_args``, ``main`` |
 
 This package re-exports every public name of its modules (``from bvr_nodes import
@@ -155,6 +155,7 @@ from bvr_nodes.orchestrator.round import (
     ESCALATE_S,
     JOIN_FROZEN_MAX_S,
     JOIN_SETTLE_S,
+    SIM_END_EXIT_S,
     SIM_EXIT_WAIT_S,
     Round,
     external_seat_help,
@@ -210,6 +211,7 @@ __all__ = [
     "RESERVE_NAME",
     "SEATS",
     "SEAT_NODES",
+    "SIM_END_EXIT_S",
     "SIM_EXIT_WAIT_S",
     "TACTICAL_SEATS",
     "WALL_CLOCK_STATS",

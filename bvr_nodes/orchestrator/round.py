@@ -4,7 +4,7 @@
 | name | what |
 | --- | --- |
 | ``ESCALATE_S``, ``SIM_EXIT_WAIT_S``, ``SIM_END_EXIT_S`` | the shutdown's SIGTERM / SIGKILL schedule; the wait for the simulator before the recorder's SIGINT (stopped); the wait for it to exit by itself (normal) |
-| ``JOIN_SETTLE_S``, ``END_EVENT_GRACE_S`` | how long the actors stay frozen while the simulator joins; the wait for the ``end`` event |
+| ``JOIN_SETTLE_S``, ``JOIN_FROZEN_MAX_S``, ``END_EVENT_GRACE_S`` | how long the actors stay frozen after the simulator joined; how long at most while it joins (then they are thawed); the wait for the ``end`` event |
 | ``Round`` | one engagement: ``run()`` returns its summary, or raises after stopping the graph |
 | ``external_seat_help`` | what a user must start for an external seat |
 """

@@ -42,12 +42,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from bvr_nodes.core.common.config import ConfigError
 from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.tactics.bayes import PriorConfig, TacticSelector
-from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, ManeuverConfig
+from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, load_maneuver_config
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 from bvr_nodes.models import model_path
 from bvr_nodes.training.dataset import read_rows
@@ -208,6 +207,8 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
     }
     no_track = [i for i, r in enumerate(test_rows) if r["S"] != fuzzy.YES]
     evaluation["test_rows_without_track"] = len(no_track)
+    flown = maneuvers if maneuvers is not None else sidecar.get("tactics", {}).get(
+        "maneuver_config")
     selector.metadata.update({
         "accuracy": {k: round(evaluation[k]["accuracy"], 4)
                      for k in ("full", "track_missing", "soft")},
@@ -221,9 +222,7 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
             if disengage_when_empty is None else disengage_when_empty),
         "keep_in_area": bool(sidecar.get("tactics", {}).get("keep_in_area", False)
                              if keep_in_area is None else keep_in_area),
-        **({"maneuvers": dict(flown)} if (flown := maneuvers if maneuvers is not None else
-                                          sidecar.get("tactics", {}).get("maneuver_config"))
-           else {}),
+        **({"maneuvers": dict(flown)} if flown else {}),
         "evaluation": evaluation,
         "train_rows": len(train_rows), "test_rows": len(test_rows),
         "train_engagements": len({r["engagement"] for r in train_rows}),
@@ -248,18 +247,6 @@ def _table(ev: Mapping[str, Any]) -> str:
     for m, row in zip(ev["labels"], ev["confusion"]):
         lines.append(f"{m} | " + " | ".join(str(x) for x in row))
     return "\n".join(lines)
-
-
-def _maneuver_config(path: str | None) -> dict[str, Any] | None:
-    """The ``--maneuver-config`` mapping, checked; ``ConfigError`` naming the file."""
-    if path is None:
-        return None
-    try:
-        data = yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}
-        ManeuverConfig.from_dict(data)
-    except (OSError, yaml.YAMLError, TypeError, ValueError) as exc:
-        raise ConfigError(f"--maneuver-config: {path}: {' '.join(str(exc).split())}") from exc
-    return data
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -290,7 +277,12 @@ def main(argv: list[str] | None = None) -> int:
         prior = PriorConfig.from_dict({"prior_type": args.prior,
                                        "pseudo_count": args.pseudo_count,
                                        "backoff_weight": args.backoff_weight})
-        maneuvers = _maneuver_config(args.maneuver_config)
+        maneuvers = None
+        if args.maneuver_config is not None:
+            try:
+                maneuvers = load_maneuver_config(args.maneuver_config)
+            except ConfigError as exc:
+                raise ConfigError(f"--maneuver-config: {exc}") from exc
         meta = train(args.dataset, args.out, prior, args.seed, command,
                      disengage_when_empty=args.disengage_when_empty,
                      keep_in_area=args.keep_in_area, maneuvers=maneuvers)

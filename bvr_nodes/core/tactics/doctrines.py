@@ -115,8 +115,10 @@ from bvr_nodes.core.tactics.maneuvers import (
     ManeuverConfig,
     Setpoint,
     setpoint,
+    shot_ranges_m,
+    target_aspect_rad,
+    zone_ranges_m,
 )
-from bvr_nodes.core.weapons.launch_zones import default_zones
 
 DOCTRINES: tuple[str, ...] = ("aggressive", "disciplined", "defensive")
 
@@ -178,36 +180,8 @@ def keep_in_radius_m(rules: RulesConfig) -> float:
 
 # --------------------------------------------------------------------------- ranges
 
-def _zone_ranges_m(altitude_m: float, speed_mps: float, aspect_rad: float) -> tuple[float, float]:
-    """(R_max, R_ne) of a shot from ``altitude_m`` at ``speed_mps`` against a target at
-    ``aspect_rad`` (0 nose on, π tail on): the one place that reads the launch zones (the
-    shipped table, :func:`~bvr_nodes.core.weapons.launch_zones.default_zones`)."""
-    zones = default_zones()
-    return (zones.r_max_m(altitude_m, speed_mps, aspect_rad),
-            zones.r_ne_m(altitude_m, speed_mps, aspect_rad))
-
-
 def _finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
-
-
-def target_aspect_rad(situation: Situation) -> float:
-    """Aspect of the track seen from us (0: its nose on us, π: its tail), NaN without one.
-
-    φT is the angle from the target's velocity to our line of sight to it; the line from the
-    target to us is that line reversed, so the aspect is π − |φT| (horizontal, as φT).
-    """
-    return math.pi - abs(situation.phi_t_rad)
-
-
-def shot_ranges_m(situation: Situation) -> tuple[float, float]:
-    """(R_max, R_ne) of own shot at the track now: own altitude and speed, the target's
-    aspect. NaN, NaN without a track."""
-    s = situation
-    aspect = target_aspect_rad(s)
-    if not (s.s_radar_track and _finite(aspect, s.own_altitude_m, s.v_a_mps)):
-        return math.nan, math.nan
-    return _zone_ranges_m(s.own_altitude_m, s.v_a_mps, aspect)
 
 
 def threat_range_m(situation: Situation) -> float:
@@ -217,7 +191,7 @@ def threat_range_m(situation: Situation) -> float:
     alt = situation.own_altitude_m + situation.delta_h_m
     if not (situation.s_radar_track and _finite(alt, situation.v_t_mps)):
         return math.nan
-    return _zone_ranges_m(alt, situation.v_t_mps, 0.0)[0]
+    return zone_ranges_m(alt, situation.v_t_mps, 0.0)[0]
 
 
 def out_of_missiles(situation: Situation) -> bool:

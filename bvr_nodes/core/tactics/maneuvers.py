@@ -47,13 +47,15 @@ from __future__ import annotations
 
 import enum
 import math
+import os
 import typing
 from dataclasses import dataclass, field
 
-from bvr_nodes.core.common.config import from_dict
+from bvr_nodes.core.common.config import ConfigError, from_dict, load_yaml
 from bvr_nodes.core.common.frames import bearing_of_enu_vector, wrap_2pi
 from bvr_nodes.core.common.vector import NamedVector
 from bvr_nodes.core.sensing.situation import Situation
+from bvr_nodes.core.weapons.launch_zones import default_zones
 
 
 class Maneuver(enum.StrEnum):
@@ -123,7 +125,7 @@ class ManeuverConfig:
     | s_amplitude_rad | rad | π/4 | S maneuver: heading offset either side of the base |
     | s_period_s | s | 60 | S maneuver: one full left-right cycle |
     | escape_offset_rad | rad | 0 | tail escape from a warned missile: heading M_az + π ± this, the side nearer own heading; 0 = drag (Table 1), π/2 = beam (a notch) |
-    | fire_zone | - | 1 | weapon launch: fire only when ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot now (:func:`~bvr_nodes.core.tactics.doctrines.shot_ranges_m`); 1 = on the cue alone (the paper), 0 = inside R_ne |
+    | fire_zone | - | 1 | weapon launch: fire only when ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot now (:func:`shot_ranges_m`); 1 = on the cue alone (the paper), 0 = inside R_ne |
 
     (*) The default is the scenario origin, which lies between the two start points.
     """
@@ -147,6 +149,22 @@ class ManeuverConfig:
     def from_dict(cls, data: typing.Mapping[str, typing.Any]) -> ManeuverConfig:
         """Strict load (unknown keys, wrong types, out-of-range values raise ``ConfigError``)."""
         return from_dict(cls, dict(data))
+
+
+def load_maneuver_config(path: str | os.PathLike) -> dict[str, typing.Any]:
+    """The :class:`ManeuverConfig` keys of a YAML file, checked (an empty file: ``{}``); read
+    with :func:`~bvr_nodes.core.common.config.load_yaml`'s bounds. A bad file, key or value
+    raises ``ConfigError`` naming the file (what ``tactics_node``'s ``maneuver_config``,
+    ``bvr-tournament --maneuver-config`` and ``bvr-train-tactics --maneuver-config`` read)."""
+    data = load_yaml(path, "maneuver config")
+    data = {} if data is None else data
+    if not isinstance(data, dict):
+        raise ConfigError(f"maneuver config {path}: not a mapping of ManeuverConfig keys")
+    try:
+        ManeuverConfig.from_dict(data)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"maneuver config {path}: {' '.join(str(exc).split())}") from exc
+    return data
 
 
 @dataclass(frozen=True, slots=True)
@@ -285,8 +303,38 @@ def inside_fire_zone(situation: Situation, fire_zone: float) -> bool:
     ``fire_zone`` ≥ 1 (the cue decides alone), false without a track or zones."""
     if fire_zone >= 1.0:
         return True
-    from bvr_nodes.core.tactics.doctrines import shot_ranges_m  # doctrines import this module
-
     r_max, r_ne = shot_ranges_m(situation)
     reach = r_ne + fire_zone * (r_max - r_ne)
     return bool(math.isfinite(reach) and situation.delta_d_m <= reach)
+
+
+# --------------------------------------------------------------------------- ranges
+
+def zone_ranges_m(altitude_m: float, speed_mps: float, aspect_rad: float) -> tuple[float, float]:
+    """(R_max, R_ne) of a shot from ``altitude_m`` at ``speed_mps`` against a target at
+    ``aspect_rad`` (0 nose on, π tail on): the one place of the tactic layer that reads the
+    launch zones (the shipped table, :func:`~bvr_nodes.core.weapons.launch_zones.default_zones`)."""
+    zones = default_zones()
+    return (zones.r_max_m(altitude_m, speed_mps, aspect_rad),
+            zones.r_ne_m(altitude_m, speed_mps, aspect_rad))
+
+
+def target_aspect_rad(situation: Situation) -> float:
+    """Aspect of the track seen from us (0: its nose on us, π: its tail), NaN without one.
+
+    φT is the angle from the target's velocity to our line of sight to it; the line from the
+    target to us is that line reversed, so the aspect is π − |φT| (horizontal, as φT).
+    """
+    return math.pi - abs(situation.phi_t_rad)
+
+
+def shot_ranges_m(situation: Situation) -> tuple[float, float]:
+    """(R_max, R_ne) of own shot at the track now: own altitude and speed, the target's
+    aspect (the weapon launch's fire zone, the doctrines' shot rules). NaN, NaN without a
+    track."""
+    s = situation
+    aspect = target_aspect_rad(s)
+    if not (s.s_radar_track
+            and all(math.isfinite(v) for v in (aspect, s.own_altitude_m, s.v_a_mps))):
+        return math.nan, math.nan
+    return zone_ranges_m(s.own_altitude_m, s.v_a_mps, aspect)

@@ -150,3 +150,62 @@ def test_penalties_and_their_nonnegative_form():
     assert plain_nonneg >= paper  # the penalties' share is never negative
     with pytest.raises(ValueError, match="init_speed_mps"):
         EnvConfig(init_speed_mps=(300.0, 100.0))
+
+
+def _orbit_env(orbit_polls: int, poll_steps: int = 250) -> HeadingEnv:
+    """An env whose every target draw is an orbit, already flying one."""
+    env = HeadingEnv(EnvConfig(segment_mix=(0.0, 0.0, 1.0), orbit_polls=orbit_polls,
+                               poll_steps=poll_steps))
+    env.reset(seed=4)
+    env.target = env._draw_target(env.state.altitude_m)
+    return env
+
+
+def test_an_orbit_keeps_its_offset_from_the_nose():
+    env = _orbit_env(1)
+    assert env.segment == "orbit"
+    offset = env._segment_param[0]
+    assert math.radians(60.0) <= abs(offset) <= math.radians(150.0)
+    for _ in range(40):
+        env.step(np.array([0.5, -0.3, 0.0, 0.8], np.float32))
+        # The heading target moves with the aircraft: the error stays the drawn offset.
+        err = math.remainder(env.target[0] - env.state.heading_rad, 2.0 * math.pi)
+        assert err == pytest.approx(offset, abs=1e-9)
+
+
+@pytest.mark.parametrize("orbit_polls", [1, 3])
+def test_an_orbit_lasts_orbit_polls_poll_periods(orbit_polls):
+    env = _orbit_env(orbit_polls, poll_steps=20)
+    offsets, redraws = [env._segment_param[0]], []
+    for _ in range(3 * env.config.poll_steps + 1):
+        _, _, terminated, truncated, _ = env.step(np.array([0.0, -0.1, 0.0, 0.8], np.float32))
+        assert not (terminated or truncated)
+        if env._segment_param[0] != offsets[-1]:
+            offsets.append(env._segment_param[0])
+            redraws.append(env.steps)
+    poll = env.config.poll_steps
+    assert redraws == list(range(orbit_polls * poll, 3 * poll + 1, orbit_polls * poll))
+
+
+def test_a_waypoint_segment_steers_at_its_point():
+    env = HeadingEnv(EnvConfig(segment_mix=(0.0, 1.0, 0.0)))
+    env.reset(seed=2)
+    env.target = env._draw_target(env.state.altitude_m)
+    assert env.segment == "waypoint"
+    east, north = env._segment_param
+    env.step(np.zeros(4, np.float32))
+    s = env.state
+    assert env.target[0] == pytest.approx(math.atan2(east - s.east_m, north - s.north_m)
+                                          % (2.0 * math.pi), abs=1e-9)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5])
+def test_bad_orbit_polls_is_refused(bad):
+    with pytest.raises(ValueError, match="orbit_polls"):
+        EnvConfig(orbit_polls=bad)
+
+
+def test_trainer_flag_names_bad_orbit_polls():
+    from bvr_nodes.training.ppo import Args
+    with pytest.raises(ValueError, match="--orbit-polls"):
+        Args(orbit_polls=0)

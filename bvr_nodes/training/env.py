@@ -60,7 +60,11 @@ target draw picks one of
 | --- | --- | --- |
 | ``step`` | fixed (the paper's task) | ``|Δψ| ≤ tolerance`` or terminated |
 | ``waypoint`` | bearing to a point 0.5–15 km away (orbits it once reached) | new draw, no check |
-| ``orbit`` | own heading ± 60…150°: a sustained maximum-rate turn | new draw, no check |
+| ``orbit`` | own heading ± 60…150°: a sustained maximum-rate turn | new draw after ``orbit_polls`` polls, no check |
+
+An orbit lasts ``orbit_polls`` poll periods (default 1, 250 steps). A heavy jet in thin air bleeds
+its energy over ~400 steps of a hard turn (at 9 km, full fuel: 280 → 230 m/s and the altitude
+going with it), so a 250-step orbit never shows the actor the end of a bank it cannot sustain.
 
 The altitude and speed targets of every segment are fixed, drawn as for ``step``; holding them
 through a sustained turn is what the moving segments teach.
@@ -131,6 +135,7 @@ class EnvConfig:
     | shaping_gamma | - | γ of that term; the trainer sets it to its own discount |
     | dh_scale_m | m | scale of the observed altitude error (:mod:`bvr_nodes.core.flight.observation`) |
     | segment_mix | - | probabilities of the ``step``, ``waypoint``, ``orbit`` segments (module docstring); ``(1, 0, 0)`` is the paper's task |
+    | orbit_polls | polls | how many poll periods an ``orbit`` segment lasts |
     """
 
     php: bool = True
@@ -156,6 +161,7 @@ class EnvConfig:
     nonnegative_penalties: bool = False
     shaping_gamma: float = 0.99
     segment_mix: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    orbit_polls: int = 1
     dh_scale_m: float = DH_SCALE_M
     model: str = "f16"
     limits: LimitsConfig = field(default_factory=lambda: LimitsConfig(
@@ -189,6 +195,8 @@ class EnvConfig:
                 or sum(mix) <= 0.0):
             raise ValueError(f"segment_mix must be {len(SEGMENTS)} finite probabilities >= 0 "
                              f"with a positive sum, got {self.segment_mix}")
+        if not (isinstance(self.orbit_polls, int) and self.orbit_polls >= 1):
+            raise ValueError(f"orbit_polls must be an integer >= 1, got {self.orbit_polls!r}")
 
 
 #: The four models of the paper's comparison.
@@ -233,6 +241,7 @@ class HeadingEnv(gym.Env):
         self.target = (0.0, 0.0, 0.0)
         self.segment = "step"
         self._segment_param = (0.0, 0.0)  # waypoint (east, north) m, or orbit offset (rad, 0)
+        self._polls_left = 0  # further polls the current orbit segment lasts
         self.row = 0.0
         self.steps = 0
         self.difficulty = self.config.difficulty
@@ -268,6 +277,7 @@ class HeadingEnv(gym.Env):
         elif self.segment == "orbit":
             self._segment_param = (float(rng.choice((-1.0, 1.0)) * rng.uniform(*ORBIT_OFFSET_RAD)),
                                    0.0)
+            self._polls_left = c.orbit_polls - 1
         return self._moving_heading((heading, alt, speed))
 
     def _moving_heading(self, target: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -342,6 +352,9 @@ class HeadingEnv(gym.Env):
             reward += CRASH_PENALTY
             terminated = True
             info["crash"] = reason
+        elif (c.php and self.steps % c.poll_steps == 0 and self.segment == "orbit"
+              and self._polls_left > 0):
+            self._polls_left -= 1  # the orbit goes on (orbit_polls)
         elif c.php and self.steps % c.poll_steps == 0 and self.segment != "step":
             self.target = self._draw_target(self.state.altitude_m)  # moving: no "reached" test
         elif c.php and self.steps % c.poll_steps == 0:

@@ -104,6 +104,8 @@ class Args:
     segment_mix: str = "1,0,0"
     """probabilities of the step, waypoint and orbit target segments (training.env; 1,0,0 is
     the paper's task)"""
+    orbit_polls: int = 1
+    """how many poll periods (250 steps each) an orbit segment lasts (training.env)"""
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -121,6 +123,10 @@ class Args:
             EnvConfig(init_fuel_fraction=self.fuel_range())
         except ValueError as exc:
             raise ValueError(f"--init-fuel {self.init_fuel!r}: {exc}") from None
+        try:
+            EnvConfig(orbit_polls=self.orbit_polls)
+        except ValueError as exc:
+            raise ValueError(f"--orbit-polls {self.orbit_polls!r}: {exc}") from None
         if not self.run_name:
             self.run_name = f"{self.variant}__seed{self.seed}"
 
@@ -153,7 +159,8 @@ def env_config(args: Args) -> EnvConfig:
                                init_speed_mps=(args.init_speed_min,
                                                max(args.init_speed_min, 340.0)),
                                init_fuel_fraction=args.fuel_range(),
-                               segment_mix=tuple(float(x) for x in args.segment_mix.split(",")))
+                               segment_mix=tuple(float(x) for x in args.segment_mix.split(",")),
+                               orbit_polls=args.orbit_polls)
 
 
 def _make_env(config: EnvConfig):

@@ -17,15 +17,15 @@ from bvr_nodes.models import default_actor_path
 from bvr_nodes.training import evaluate
 
 #: Bounds for the shipped actor (its measured figures, rounded up, plus a margin).
-#: Session 6, full internal fuel (the session-5 figures were JSBSim's 3,000 lb load, which ran
-#: dry at step ~1,600 of Experiment 1): Experiment 1 lowest 6.04–6.06 km, mean error 34–78 m
-#: (the issue's targets, 3 km and 150 m: met); orbits 4 / 11 / 277 m (9 km misses the issue's
-#: 150 m: the full aircraft is 1.8 t heavier); steps −14 / −20 / −26 m.
+#: Session 8's actor (phase 10, long orbits), full internal fuel: Experiment 1 lowest
+#: 6.05–6.07 km, mean error 48–52 m (the issue's targets, 3 km and 150 m: met); orbits
+#: 5 / 12 / 82 m (the issue's 150 m: met; session 6's actor lost 277 m at 9 km); steps
+#: 10 / 0 / −9 m.
 EXP1_MIN_ALTITUDE_M = 5800.0
 EXP1_MEAN_ALTITUDE_ERROR_M = 150.0
-ORBIT_LOSS_M = {3000.0: 60.0, 6000.0: 60.0, 9000.0: 350.0}
+ORBIT_LOSS_M = {3000.0: 60.0, 6000.0: 60.0, 9000.0: 150.0}
 ALTITUDE_STEP_M = 40.0
-#: Fig 11's 90° level turns: 42 / 50 steps left / right (the issue's 40: not met).
+#: Fig 11's 90° level turns: 43 / 50–53 steps left / right (the issue's 40: not met).
 LEVEL_TURN_SETTLE_STEPS = 55.0
 
 

@@ -16,6 +16,7 @@ from bvr_nodes.core.tactics.maneuvers import (
     Maneuver,
     ManeuverConfig,
     Setpoint,
+    TrackMemory,
     penetration_bearing,
     s_pattern_offset,
     setpoint,
@@ -93,6 +94,29 @@ def test_s_maneuver_alternates_about_its_base():
     search = setpoint(Maneuver.S_MANEUVER, sit(time_s=40.0), CFG)  # no track → about P_az
     assert angle_close(search.heading_rad, -a)
     assert left.row == 0.3
+
+
+def test_track_memory_keeps_the_last_bearing_for_search_memory_s():
+    mem = TrackMemory()
+    assert math.isnan(mem.bearing_rad(0.0, 30.0))  # nothing seen yet
+    mem.observe(sit(s_radar_track=True, target_bearing_rad=2.5, time_s=100.0))
+    mem.observe(sit(time_s=101.0))  # a situation without a track changes nothing
+    assert mem.bearing_rad(130.0, 30.0) == 2.5
+    assert math.isnan(mem.bearing_rad(130.2, 30.0))  # too old
+    assert math.isnan(mem.bearing_rad(101.0, 0.0))  # memory off: Table 1
+    mem.reset()
+    assert math.isnan(mem.bearing_rad(101.0, 30.0))
+
+
+def test_search_and_climb_steer_about_the_last_track_before_p_az():
+    a, t_last = CFG.s_amplitude_rad, 2.0
+    search = setpoint(Maneuver.S_MANEUVER, sit(time_s=40.0), CFG, t_last)
+    assert angle_close(search.heading_rad, t_last - a)
+    climb = setpoint(Maneuver.CLIMBING_EXPANSION, sit(), CFG, t_last)
+    assert angle_close(climb.heading_rad, t_last)
+    live = setpoint(Maneuver.S_MANEUVER, sit(target_bearing_rad=1.0, time_s=40.0), CFG, t_last)
+    assert angle_close(live.heading_rad, 1.0 - a)  # a live track comes first
+    assert angle_close(setpoint(Maneuver.S_MANEUVER, sit(time_s=40.0), CFG).heading_rad, -a)
 
 
 def test_weapon_launch_holds_and_fires_on_the_cue():

@@ -217,3 +217,26 @@ def test_escape_offset_turns_the_drag_into_a_beam_on_the_nearer_side() -> None:
     track = Situation(w_missile_warning=True, s_radar_track=True, target_bearing_rad=1.0,
                       own_heading_rad=0.0, own_altitude_m=6000.0, v_a_mps=300.0)
     assert setpoint(Maneuver.TAIL_ESCAPE, track, beam).heading_rad == pytest.approx(1.0 + math.pi)
+
+
+def test_the_tactician_searches_about_the_last_track_for_search_memory_s() -> None:
+    """A track lost at the radar's edge: the search stays about its bearing (T_last) for
+    ``search_memory_s``, then falls back to the penetration point (Table 1); reset forgets."""
+    own = {"f_inside_area": True, "own_heading_rad": 1.0, "own_altitude_m": 6000.0,
+           "own_east_m": 0.0, "own_north_m": -50_000.0, "v_a_mps": 280.0}
+    seen = Situation(**own, s_radar_track=True, s_d=0.9, s_h=0.0, s_v=0.0, s_a=0.0,
+                     target_bearing_rad=2.0, time_s=0.0)
+    a = ManeuverConfig().s_amplitude_rad
+    for memory_s, base_at_20s in ((0.0, 0.0), (30.0, 2.0)):
+        tac = Tactician("expert", config=ManeuverConfig(search_memory_s=memory_s),
+                        decision_period_s=0.0)
+        tac.decide(seen, 0)
+        lost = tac.decide(Situation(**own, time_s=20.0), 100 * STEP)
+        assert lost.maneuver is Maneuver.S_MANEUVER
+        assert lost.setpoint.heading_rad == pytest.approx((base_at_20s + a) % (2 * math.pi))
+        late = tac.decide(Situation(**own, time_s=31.0), 155 * STEP)
+        assert late.setpoint.heading_rad == pytest.approx(-a % (2 * math.pi))  # P_az due north
+    tac.decide(seen, 160 * STEP)
+    tac.reset()
+    assert tac.decide(Situation(**own, time_s=32.0), 0).setpoint.heading_rad == pytest.approx(
+        -a % (2 * math.pi))

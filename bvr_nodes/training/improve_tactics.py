@@ -68,7 +68,7 @@ from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.core.simulation.runner import TacticalPilot, make_controller, run_engagement
 from bvr_nodes.core.tactics import doctrines, expert
 from bvr_nodes.core.tactics.doctrines import DoctrineConfig, keep_in_radius_m
-from bvr_nodes.core.tactics.maneuvers import MANEUVERS, Maneuver, setpoint
+from bvr_nodes.core.tactics.maneuvers import MANEUVERS, Maneuver
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 from bvr_nodes.core.tactics.tactics import NS_PER_S, Decision, Tactician
 from bvr_nodes.models import default_actor_path, model_path
@@ -149,7 +149,7 @@ class ExploringTactician(Tactician):
         if self._option is not None:
             m = self._option[0]
             d = Decision(m, "explore", m is not self._flown, d.posterior,
-                         setpoint(m, situation, self.config))
+                         self.maneuver_setpoint(m, situation))
         self._flown = d.maneuver
         if not empty and stamp_ns >= self._next_sample_ns:
             self._next_sample_ns = stamp_ns + self.sample_ns

@@ -8,10 +8,10 @@ freely) and the fire flag. Every setpoint is finite: missing information falls b
 | maneuver | heading (compass) | altitude | speed | ROW | fire | fallback (unknown → next) |
 | --- | --- | --- | --- | --- | --- | --- |
 | directional_attack | P_az | 6000 m | 280 m/s | 0.8 | no | P_az → own heading |
-| climbing_expansion | T_az | 8000 m | 280 m/s | 0.5 | no | T_az → P_az → own heading |
+| climbing_expansion | T_az | 8000 m | 280 m/s | 0.5 | no | T_az → T_last → P_az → own heading |
 | tail_escape | M_az + π | 6000 m | 300 m/s | 0.0 | no | M_az + π → T_az + π → own |
 | offset_guidance | G_az + π/6 | 6000 m | 280 m/s | 0.8 | no | G_az + π/6 → T_az + π/6 → own |
-| s_maneuver | C_az = base ± A | 6000 m | 280 m/s | 0.3 | no | base: T_az → P_az → own |
+| s_maneuver | C_az = base ± A | 6000 m | 280 m/s | 0.3 | no | base: T_az → T_last → P_az → own |
 | weapon_launch | hold own | hold own | hold own | 1.0 | L and not G | directional-attack values |
 
 (Altitudes, speeds and ROW are the :class:`ManeuverConfig` defaults.) P_az is undefined within
@@ -20,7 +20,10 @@ heading, altitude and speed (ground speed: there is no wind) and falls back only
 
 P_az: compass bearing from own position to the penetration point; T_az: to the radar track;
 M_az: to the warned missile; G_az: to own missile under datalink support (all from the
-situation). The S pattern is a square wave in sim time: C_az = base + A for
+situation). T_last: the bearing of the last radar track, for ``search_memory_s`` after it was
+lost (:class:`TrackMemory`; 0 = never, Table 1): a track at the edge of the radar's ±60° comes
+and goes, and without it every drop-out sent the search back toward P_az, away from the
+target, so the aircraft never turned onto it. The S pattern is a square wave in sim time: C_az = base + A for
 ``t mod T < T/2``, base − A otherwise, so a weave is reproducible in lockstep and needs no
 state. The fire flag of the weapon launch also needs "not G": the launch cue stays up after a
 launch, so holding the maneuver would otherwise ripple-fire every missile on consecutive steps;
@@ -126,6 +129,7 @@ class ManeuverConfig:
     | s_period_s | s | 60 | S maneuver: one full left-right cycle |
     | escape_offset_rad | rad | 0 | tail escape from a warned missile: heading M_az + π ± this, the side nearer own heading; 0 = drag (Table 1), π/2 = beam (a notch) |
     | fire_zone | - | 1 | weapon launch: fire only when ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot now (:func:`shot_ranges_m`); 1 = on the cue alone (the paper), 0 = inside R_ne |
+    | search_memory_s | s | 0 | S maneuver and climbing expansion without a track: steer about the last track's bearing for this long after losing it (T_last, :class:`TrackMemory`); 0 = the penetration point at once (Table 1) |
 
     (*) The default is the scenario origin, which lies between the two start points.
     """
@@ -144,6 +148,7 @@ class ManeuverConfig:
     s_period_s: float = field(default=60.0, metadata=_rng(1.0, 3600.0))
     escape_offset_rad: float = field(default=0.0, metadata=_rng(0.0, math.pi / 2.0))
     fire_zone: float = field(default=1.0, metadata=_rng(0.0, 1.0))
+    search_memory_s: float = field(default=0.0, metadata=_rng(0.0, 600.0))
 
     @classmethod
     def from_dict(cls, data: typing.Mapping[str, typing.Any]) -> ManeuverConfig:
@@ -255,16 +260,45 @@ def _fly(spec: FlightSpec, heading_rad: float) -> Setpoint:
     return Setpoint(wrap_2pi(heading_rad), spec.altitude_m, spec.speed_mps, spec.row, False)
 
 
-def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverConfig) -> Setpoint:
-    """The setpoint of ``maneuver`` in ``situation`` (Table 1; see the module table)."""
+class TrackMemory:
+    """T_last: the compass bearing of the last radar track and when it was seen (sim s).
+
+    One per aircraft, fed every situation (:meth:`observe`); :meth:`bearing_rad` gives it for
+    ``memory_s`` after the track was lost, NaN after that, before any track, or with memory 0.
+    """
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """A new engagement: nothing seen yet."""
+        self._bearing_rad, self._time_s = math.nan, -math.inf
+
+    def observe(self, situation: Situation) -> None:
+        """Remember the track of ``situation`` if it has one."""
+        if situation.s_radar_track and _finite(situation.target_bearing_rad, situation.time_s):
+            self._bearing_rad, self._time_s = situation.target_bearing_rad, situation.time_s
+
+    def bearing_rad(self, time_s: float, memory_s: float) -> float:
+        """T_last at ``time_s``, or NaN when it is older than ``memory_s`` (or unknown)."""
+        if memory_s > 0.0 and time_s - self._time_s <= memory_s:
+            return self._bearing_rad
+        return math.nan
+
+
+def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverConfig,
+             last_track_bearing_rad: float = math.nan) -> Setpoint:
+    """The setpoint of ``maneuver`` in ``situation`` (Table 1; see the module table);
+    ``last_track_bearing_rad`` is T_last (:class:`TrackMemory`), NaN when there is none."""
     m = Maneuver(maneuver)
     own = situation.own_heading_rad
     p_az = penetration_bearing(situation, config)
     t_az = situation.target_bearing_rad
+    t_last = last_track_bearing_rad
     if m is Maneuver.DIRECTIONAL_ATTACK:
         return _fly(config.directional_attack, _first_finite(p_az, own))
     if m is Maneuver.CLIMBING_EXPANSION:
-        return _fly(config.climbing_expansion, _first_finite(t_az, p_az, own))
+        return _fly(config.climbing_expansion, _first_finite(t_az, t_last, p_az, own))
     if m is Maneuver.TAIL_ESCAPE:
         # Run from the missile; without its bearing, from the launcher's track.
         away = _first_finite(situation.missile_bearing_rad + math.pi, t_az + math.pi, own)
@@ -276,7 +310,7 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
         return _fly(config.offset_guidance,
                     _first_finite(situation.guided_missile_bearing_rad + off, t_az + off, own))
     if m is Maneuver.S_MANEUVER:
-        base = _first_finite(t_az, p_az, own)
+        base = _first_finite(t_az, t_last, p_az, own)
         return _fly(config.s_maneuver, base + s_pattern_offset(situation.time_s, config))
     # Weapon launch: hold what the aircraft is doing now, fire on the cue.
     hold = config.directional_attack

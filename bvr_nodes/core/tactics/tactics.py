@@ -56,6 +56,7 @@ from bvr_nodes.core.tactics.maneuvers import (
     Maneuver,
     ManeuverConfig,
     Setpoint,
+    TrackMemory,
     setpoint,
 )
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
@@ -216,6 +217,7 @@ class Tactician:
         self.decision_period_s = float(decision_period_s)
         self.hysteresis = float(hysteresis)
         self.gate = DecisionGate(round(decision_period_s * NS_PER_S), hysteresis)
+        self.track_memory = TrackMemory()
 
     @classmethod
     def from_network(cls, path: str | Path, **kwargs: object) -> Tactician:
@@ -232,6 +234,7 @@ class Tactician:
     def reset(self) -> None:
         """A new engagement: the next situation decides afresh (a doctrine forgets)."""
         self.gate.reset()
+        self.track_memory.reset()
         if self.doctrine is not None:
             self.doctrine.reset()
 
@@ -249,8 +252,18 @@ class Tactician:
             return self.selector.posterior(situation, soft=self.soft_evidence)
         return dict(_ONE_HOT[expert.choose(situation)])
 
+    def maneuver_setpoint(self, maneuver: Maneuver, situation: Situation) -> Setpoint:
+        """The library's setpoint of ``maneuver`` with this aircraft's T_last and keep-in."""
+        t_last = self.track_memory.bearing_rad(situation.time_s, self.config.search_memory_s)
+        sp = setpoint(maneuver, situation, self.config, t_last)
+        if self.keep_in_area:
+            sp = dataclasses.replace(sp, heading_rad=doctrines.keep_in(
+                sp.heading_rad, situation, self.doctrine_config))
+        return sp
+
     def decide(self, situation: Situation, stamp_ns: int) -> Decision:
         """Posterior → gate → setpoint for ``situation`` stamped ``stamp_ns`` (sim ns)."""
+        self.track_memory.observe(situation)
         if self.doctrine is not None:
             self.doctrine.observe(situation)
         posterior = self.posterior(situation)
@@ -261,8 +274,5 @@ class Tactician:
         elif maneuver is Maneuver.TAIL_ESCAPE and self._disengages(situation):
             sp = doctrines.disengage_setpoint(situation, self.config, self.doctrine_config)
         else:
-            sp = setpoint(maneuver, situation, self.config)
-            if self.keep_in_area:
-                sp = dataclasses.replace(sp, heading_rad=doctrines.keep_in(
-                    sp.heading_rad, situation, self.doctrine_config))
+            sp = self.maneuver_setpoint(maneuver, situation)
         return Decision(maneuver, why, maneuver is not before, posterior, sp)

@@ -63,3 +63,25 @@ for part in keepin_only:net_k:A firezone_only:net_plain:G; do
     --out "$out/$name" > /dev/null
   echo "$name: $out/$name/table.md"
 done
+# Session 8 (docs/tactics.md, "Session 8"): on session 8's actor and the shipped network, the
+# search's memory of the last track (search_memory_s) and the S maneuver's amplitude, all with
+# the held shot; training opponents only, 100 rounds per opponent on seeds 600-649, the two
+# best confirmed on seeds 700-749. Same criterion as stage 2.
+w8() { printf 'fire_zone: 0.25\n%s\n' "${@:2}" > "$out/configs/$1.yaml"; }
+w8 s8_m0
+w8 s8_m15 "search_memory_s: 15"
+w8 s8_m40 "search_memory_s: 40"
+w8 s8_a30m0 "s_amplitude_rad: 0.5236"
+w8 s8_a30m15 "s_amplitude_rad: 0.5236" "search_memory_s: 15"
+w8 s8_a20m0 "s_amplitude_rad: 0.35"
+w8 s8_a20m15 "s_amplitude_rad: 0.35" "search_memory_s: 15"
+w8 s8_a10m15 "s_amplitude_rad: 0.1745" "search_memory_s: 15"
+play8() {  # name seed
+  [ -f "$out/$1_$2/table.md" ] && return
+  .venv/bin/bvr-tournament --focus bayes --seats bayes,expert,aggressive --rounds 100 \
+    --seed "$2" --disengage-when-empty --maneuver-config "$out/configs/$1.yaml" \
+    --acmi 0 --no-progress --out "$out/$1_$2" > /dev/null
+  echo "$1 (seed $2): $out/$1_$2/table.md"
+}
+for c in s8_m0 s8_m15 s8_m40 s8_a30m0 s8_a30m15 s8_a20m0 s8_a20m15 s8_a10m15; do play8 "$c" 600; done
+for c in s8_m0 s8_a20m15 s8_a20m0; do play8 "$c" 700; done

@@ -1,0 +1,2 @@
+fire_zone: 0.25
+search_memory_s: 15

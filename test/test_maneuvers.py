@@ -104,6 +104,7 @@ def test_track_memory_keeps_the_last_bearing_for_search_memory_s():
     assert mem.bearing_rad(130.0, 30.0) == 2.5
     assert math.isnan(mem.bearing_rad(130.2, 30.0))  # too old
     assert math.isnan(mem.bearing_rad(101.0, 0.0))  # memory off: Table 1
+    assert math.isnan(mem.bearing_rad(5.0, 30.0))  # sim time went back: a new engagement
     mem.reset()
     assert math.isnan(mem.bearing_rad(101.0, 30.0))
 

@@ -23,9 +23,9 @@ M_az: to the warned missile; G_az: to own missile under datalink support (all fr
 situation). T_last: the bearing of the last radar track, for ``search_memory_s`` after it was
 lost (:class:`TrackMemory`; 0 = never, Table 1): a track at the edge of the radar's ±60° comes
 and goes, and without it every drop-out sent the search back toward P_az, away from the
-target, so the aircraft never turned onto it. The S pattern is a square wave in sim time: C_az = base + A for
-``t mod T < T/2``, base − A otherwise, so a weave is reproducible in lockstep and needs no
-state. The fire flag of the weapon launch also needs "not G": the launch cue stays up after a
+target, so the aircraft never turned onto it. The S pattern is a square wave in sim time:
+C_az = base + A for ``t mod T < T/2``, base − A otherwise, so a weave is reproducible in
+lockstep and needs no state. The fire flag of the weapon launch also needs "not G": the launch cue stays up after a
 launch, so holding the maneuver would otherwise ripple-fire every missile on consecutive steps;
 with one missile under support the next shot waits until its seeker goes active.
 
@@ -280,8 +280,9 @@ class TrackMemory:
             self._bearing_rad, self._time_s = situation.target_bearing_rad, situation.time_s
 
     def bearing_rad(self, time_s: float, memory_s: float) -> float:
-        """T_last at ``time_s``, or NaN when it is older than ``memory_s`` (or unknown)."""
-        if memory_s > 0.0 and time_s - self._time_s <= memory_s:
+        """T_last at ``time_s``, or NaN when it is older than ``memory_s``, unknown, or from
+        the future (sim time went back: a new engagement on a node that was not reset)."""
+        if memory_s > 0.0 and 0.0 <= time_s - self._time_s <= memory_s:
             return self._bearing_rad
         return math.nan
 

@@ -25,9 +25,10 @@ lost (:class:`TrackMemory`; 0 = never, Table 1): a track at the edge of the rada
 and goes, and without it every drop-out sent the search back toward P_az, away from the
 target, so the aircraft never turned onto it. The S pattern is a square wave in sim time:
 C_az = base + A for ``t mod T < T/2``, base − A otherwise, so a weave is reproducible in
-lockstep and needs no state. The fire flag of the weapon launch also needs "not G": the launch cue stays up after a
-launch, so holding the maneuver would otherwise ripple-fire every missile on consecutive steps;
-with one missile under support the next shot waits until its seeker goes active.
+lockstep and needs no state. The fire flag of the weapon launch also needs "not G": the
+launch cue stays up after a launch, so holding the maneuver would otherwise ripple-fire every
+missile on consecutive steps; with one missile under support the next shot waits until its
+seeker goes active.
 
 ROW per maneuver follows the paper's maneuverability remarks (section 2.3.1): low requirement →
 stability (directional attack, offset guidance, weapon launch), moderate → 0.5 (climbing

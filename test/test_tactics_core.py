@@ -181,6 +181,20 @@ def test_the_shipped_network_loads_scores_and_escapes_a_missile() -> None:
     assert tac.decide(warned, 0).maneuver is Maneuver.TAIL_ESCAPE
 
 
+def test_the_shipped_network_flies_the_shipped_maneuver_config() -> None:
+    """The network's ``maneuvers`` metadata is ``config/tactics_ai.yaml``, and the Tactician
+    flies it (the held shot, the ±20° weave, the track memory)."""
+    from bvr_nodes.core.tactics.maneuvers import load_maneuver_config
+    from bvr_nodes.models import model_path
+    from bvr_nodes.nodes import share_path
+
+    shipped = load_maneuver_config(share_path("config", "tactics_ai.yaml"))
+    tac = Tactician.from_network(model_path("tactics.bif"))
+    assert tac.selector.metadata["maneuvers"] == shipped
+    assert tac.config == ManeuverConfig.from_dict(shipped)
+    assert tac.config.search_memory_s > 0.0 and tac.config.fire_zone < 1.0
+
+
 def test_fire_zone_holds_the_shot_until_the_range_is_inside_it() -> None:
     """``fire_zone`` 1 fires on the cue alone (the paper); below 1 the weapon launch also
     needs ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot, from the launch-zone table."""

@@ -198,10 +198,10 @@ def test_the_shipped_network_flies_the_shipped_maneuver_config() -> None:
 def test_fire_zone_holds_the_shot_until_the_range_is_inside_it() -> None:
     """``fire_zone`` 1 fires on the cue alone (the paper); below 1 the weapon launch also
     needs ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot, from the launch-zone table."""
-    from bvr_nodes.core.tactics.doctrines import shot_ranges_m
+    from bvr_nodes.core.tactics.maneuvers import shot_ranges_m
 
     cue = {"s_radar_track": True, "l_launch_cue": True, "own_heading_rad": 1.0,
-               "own_altitude_m": 8000.0, "v_a_mps": 300.0, "phi_t_rad": math.pi}  # target nose on
+           "own_altitude_m": 8000.0, "v_a_mps": 300.0, "phi_t_rad": math.pi}  # target nose on
     r_max, r_ne = shot_ranges_m(Situation(**cue, delta_d_m=30000.0))
     assert 0.0 < r_ne < r_max
     half = ManeuverConfig(fire_zone=0.5)
@@ -219,7 +219,7 @@ def test_fire_zone_holds_the_shot_until_the_range_is_inside_it() -> None:
 
 def test_escape_offset_turns_the_drag_into_a_beam_on_the_nearer_side() -> None:
     warned = {"w_missile_warning": True, "missile_bearing_rad": 0.0, "own_altitude_m": 6000.0,
-                  "v_a_mps": 300.0}
+              "v_a_mps": 300.0}
     drag = setpoint(Maneuver.TAIL_ESCAPE, Situation(**warned, own_heading_rad=2.0),
                     ManeuverConfig())
     assert drag.heading_rad == pytest.approx(math.pi)  # M_az + π (Table 1)

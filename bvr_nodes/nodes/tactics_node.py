@@ -22,7 +22,7 @@ unreadable file exits 2 with one stderr line naming the parameter)
 | ``policy`` | string | ``bayes`` | ``bayes``: the Bayesian network; ``expert``: the expert rules (one-hot posterior); ``aggressive`` / ``disciplined`` / ``defensive``: a rule doctrine (:mod:`~bvr_nodes.core.tactics.doctrines`, one-hot posterior) |
 | ``network_path`` | string | shipped ``bvr_nodes/models/tactics.bif`` | fitted network: a ``.bif`` / ``.xmlbif`` whose runtime tables ``<stem>.npz`` (and ``<stem>.json``) lie beside it, or that ``.npz`` itself; needed for ``bayes`` only |
 | ``soft_evidence`` | bool | false | ``bayes``: feed the scores as membership degrees (virtual evidence) instead of hard states |
-| ``maneuver_config`` | string | ``""`` | YAML mapping of :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys; empty = the network's own (its metadata's ``maneuvers``: the shipped AI's ``fire_zone`` 0.25), a doctrine's own, else the defaults |
+| ``maneuver_config`` | string | ``""`` | YAML mapping of :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys; empty = the network's own (its metadata's ``maneuvers``: the shipped AI's ``config/tactics_ai.yaml``), a doctrine's own, else the defaults |
 | ``decision_period_s`` | double [0, 600] | 1.0 | sim seconds between decisions, measured on the situation stamps; 0 = every step |
 | ``hysteresis`` | double [0, 1] | 0.1 | posterior margin a new maneuver needs over the flown one to replace it |
 | ``area_radius_m`` | double [1000, 2e6] | 100 000 | keep-in radius of the operational area about the ``map`` origin (the scenario's ``rules.area_radius_m``; a box: its inscribed circle); used by the doctrines and the disengage |

@@ -1,0 +1,92 @@
+"""Step-by-step trace of one tournament round in the in-process runner (the session 8 diagnosis).
+
+Flies the round the tournament flies for a geometry seed and prints, for ``--aircraft``,
+every step where its maneuver or one of S / L / G / W changes: sim time, maneuver, the
+signals, ΔD, ΔH, φA, φT, own altitude, speed and roll, and the opponent's line of sight in
+own body axes (``sensors.line_of_sight_body``, what the radar's azimuth / elevation limits
+see); then the round's launches, hits and misses.
+
+    .venv/bin/python scripts/trace_round.py 3 --ai blue --opponent disciplined \
+        --maneuver-config docs/experiment2_session8/sweep/configs/m0.yaml  # session 7's AI
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+
+from bvr_nodes.analysis import tournament
+from bvr_nodes.core.common.config import load_scenario
+from bvr_nodes.core.sensing.sensors import line_of_sight_body
+from bvr_nodes.core.simulation.geometry import random_scenario
+from bvr_nodes.core.simulation.runner import TacticalPilot, run_engagement
+from bvr_nodes.core.tactics.maneuvers import load_maneuver_config
+from bvr_nodes.nodes import share_path
+
+
+class TracedPilot:
+    """A :class:`TacticalPilot` that prints what changed at each step."""
+
+    def __init__(self, pilot: TacticalPilot, label: str) -> None:
+        self.pilot, self.label, self._last = pilot, label, None
+
+    def reset(self) -> None:
+        self.pilot.reset()
+        self._last = None
+
+    def step(self, state, world, name, stamp_ns):
+        out = self.pilot.step(state, world, name, stamp_ns)
+        sit, d = out.situation, out.decision
+        key = (d.maneuver, sit.s_radar_track, sit.l_launch_cue, sit.g_datalink_guidance,
+               sit.w_missile_warning)
+        if key != self._last:
+            other = next(s for n, s in world.states.items() if n != name)
+            az, el = line_of_sight_body(state, other.east_m - state.east_m,
+                                        other.north_m - state.north_m, other.up_m - state.up_m)
+            deg = math.degrees
+            print(f"{self.label} t={sit.time_s:6.1f} {d.maneuver.value:19s} "
+                  f"S={sit.s_radar_track:d} L={sit.l_launch_cue:d} G={sit.g_datalink_guidance:d} "
+                  f"W={sit.w_missile_warning:d} dD={sit.delta_d_m / 1000:5.1f} km "
+                  f"dH={sit.delta_h_m:6.0f} phiA={deg(sit.phi_a_rad):5.0f} "
+                  f"phiT={deg(sit.phi_t_rad):5.0f} h={state.altitude_m:5.0f} "
+                  f"v={state.airspeed_mps:4.0f} roll={deg(state.roll_rad):5.0f} "
+                  f"los az={deg(az):5.0f} el={deg(el):5.0f}")
+            self._last = key
+        return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("seed", type=int, help="geometry seed (the tournament's)")
+    p.add_argument("--ai", default="red", choices=("red", "blue"), help="colour of the bayes seat")
+    p.add_argument("--opponent", default="expert", help="the other seat")
+    p.add_argument("--aircraft", default="ai", choices=("ai", "opponent", "both"),
+                   help="whose steps to print")
+    p.add_argument("--actor-model", default=None, help="default: the shipped actor")
+    p.add_argument("--maneuver-config", default=None,
+                   help="the bayes seat's ManeuverConfig YAML (default: the network's own)")
+    p.add_argument("--max-time", type=float, default=600.0)
+    args = p.parse_args()
+    base = load_scenario(share_path("config", "scenario_default.yaml"))
+    extra = {"actor_model": args.actor_model} if args.actor_model else {}
+    if args.maneuver_config:
+        extra["maneuver_config"] = load_maneuver_config(args.maneuver_config)
+    settings = tournament.Settings(base, args.max_time, disengage_when_empty=True, **extra)
+    scenario, _ = random_scenario(base, args.seed)
+    scenario = dataclasses.replace(scenario, max_time_s=args.max_time)
+    opp = "blue" if args.ai == "red" else "red"
+    pilots = {args.ai: tournament.make_pilot("bayes", scenario, settings),
+              opp: tournament.make_pilot(args.opponent, scenario, settings)}
+    shown = {"ai": {args.ai}, "opponent": {opp}, "both": {args.ai, opp}}[args.aircraft]
+    pilots = {c: TracedPilot(pl, "AI " if c == args.ai else "OPP") if c in shown else pl
+              for c, pl in pilots.items()}
+    result = run_engagement(scenario, pilots)
+    for e in result.events:
+        if e["kind"] in ("launch", "hit", "miss", "outcome"):
+            print({k: v for k, v in e.items() if k in ("time_s", "kind", "aircraft", "range_m",
+                                                       "reason", "result")})
+
+
+if __name__ == "__main__":
+    main()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 
@@ -125,7 +126,7 @@ def test_reliability_diagram_of_the_shipped_network(tmp_path, capsys):
     assert "no calibration" in capsys.readouterr().err
 
 
-def test_train_tactics_records_how_the_network_flies(tmp_path):
+def test_train_tactics_records_how_the_network_flies(tmp_path, capsys):
     """The network's metadata says whether it flies with the disengage and the keep-in: as the
     dataset's labels were flown, or as the command line says."""
     from bvr_nodes.training import train_tactics
@@ -156,6 +157,44 @@ def test_train_tactics_records_how_the_network_flies(tmp_path):
     assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "d"),
                                "--maneuver-config", str(flies)]) == 2
     assert not (tmp_path / "d.json").exists()
+    # --teacher relabels every row by its key before the fit: an override for every key seen
+    # makes the network's labels that override, and the metadata names the table.
+    rows = read_rows(out / "dataset" / "dataset.csv")
+    keys = sorted({it.row_key(r) for r in rows})
+    table = {k: ("tail_escape" if it.expert_label(k) != "tail_escape" else "s_maneuver")
+             for k in keys}
+    tfile = tmp_path / "teacher.json"
+    tfile.write_text(json.dumps({"format": it.TEACHER_FORMAT, "overrides": table}))
+    assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "e"),
+                               "--teacher", str(tfile)]) == 0
+    relabelled = json.loads((tmp_path / "e.json").read_text())
+    assert relabelled["teacher_overrides"] == table
+    support = relabelled["evaluation"]["train_full"]["support"]
+    assert sum(support.values()) == relabelled["train_rows"]
+    assert {m for m, n in support.items() if n} <= {"tail_escape", "s_maneuver"}
+    # Bad teachers and an expert dataset (no inside_r_ne) are one-line errors, nothing written.
+    tfile.write_text(json.dumps({"format": it.TEACHER_FORMAT, "overrides": {keys[0]: "loop"}}))
+    assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "f"),
+                               "--teacher", str(tfile)]) == 2
+    tfile.write_text(json.dumps({"format": it.TEACHER_FORMAT, "overrides": {"Z|Z": "s_maneuver"}}))
+    assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "f"),
+                               "--teacher", str(tfile)]) == 2
+    tfile.write_text("{not json")
+    assert train_tactics.main(["--dataset", str(out / "dataset"), "--out", str(tmp_path / "f"),
+                               "--teacher", str(tfile)]) == 2
+    assert not (tmp_path / "f.json").exists()
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    with open(plain / "dataset.csv", "w", newline="") as fh:
+        names = [c for c in rows[0] if c != "inside_r_ne"]
+        writer = csv.DictWriter(fh, fieldnames=names, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    (plain / "dataset.json").write_text((out / "dataset" / "dataset.json").read_text())
+    tfile.write_text(json.dumps({"format": it.TEACHER_FORMAT, "overrides": {}}))
+    assert train_tactics.main(["--dataset", str(plain), "--out", str(tmp_path / "g"),
+                               "--teacher", str(tfile)]) == 2
+    assert "inside_r_ne" in capsys.readouterr().err
 
 
 def test_round_cache_is_keyed_on_the_scenario_content(tmp_path, monkeypatch):

@@ -307,6 +307,48 @@ def teacher_label(teacher: Mapping[str, str], key: str) -> str:
     return teacher.get(key, expert_label(key))
 
 
+TEACHER_FORMAT = "bvr_nodes.tactic_teacher"
+
+
+def load_teacher(path: str | os.PathLike) -> dict[str, str]:
+    """The overrides of a ``teacher.json`` (key → maneuver where it differs from the expert).
+
+    Raises :class:`ConfigError` naming the file and the entry for anything that is not a
+    teacher table: another format, a key without the ten ``|``-separated fields, a state that
+    is not one of its variable's, a maneuver that is not one of the six.
+    """
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"teacher {path}: cannot read: {exc}") from exc
+    if not isinstance(doc, dict) or doc.get("format") != TEACHER_FORMAT:
+        raise ConfigError(f"teacher {path}: not a {TEACHER_FORMAT} file (format "
+                          f"{doc.get('format') if isinstance(doc, dict) else None!r})")
+    overrides = doc.get("overrides")
+    if not isinstance(overrides, dict):
+        raise ConfigError(f"teacher {path}: 'overrides' must be a mapping key → maneuver")
+    names = {m.value for m in MANEUVERS}
+    for key, m in overrides.items():
+        parts = str(key).split("|")
+        if len(parts) != len(fuzzy.VARIABLES) + 1 or parts[-1] not in ("0", "1"):
+            raise ConfigError(f"teacher {path}: key {key!r} is not S_A|S_H|S_V|S_D|W|S|G|F|L|E "
+                              "(E = 0 or 1)")
+        for v, state in zip(fuzzy.VARIABLES, parts):
+            if state and state not in fuzzy.STATES[v]:
+                raise ConfigError(f"teacher {path}: key {key!r}: {v} = {state!r} is not one of "
+                                  f"{fuzzy.STATES[v]}")
+        if m not in names:
+            raise ConfigError(f"teacher {path}: key {key!r}: {m!r} is not a maneuver "
+                              f"({sorted(names)})")
+    return {str(k): str(v) for k, v in overrides.items()}
+
+
+def row_key(row: Mapping[str, str]) -> str:
+    """The teacher key of a dataset row written by :func:`write_dataset` (it has
+    ``inside_r_ne``)."""
+    return teacher_key({v: (row[v] or None) for v in fuzzy.VARIABLES}, row["inside_r_ne"] == "1")
+
+
 # --------------------------------------------------------------------------- dataset
 
 DATASET_COLUMNS: tuple[str, ...] = (*ds.COLUMNS, *EXTRA_COLUMNS)
@@ -520,7 +562,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
     write_dataset(out / "dataset", every, held, teacher, half_life_s, miss_cost,
                   {"settings": settings, "summary": summary}, flies)
     (out / "teacher.json").write_text(json.dumps(
-        {"format": "bvr_nodes.tactic_teacher", "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
+        {"format": TEACHER_FORMAT, "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
          "overrides": dict(sorted(teacher.items()))}, indent=1) + "\n", encoding="utf-8")
     shutil.copyfile(out / "dataset" / "dataset.json", out / "dataset_summary.json")
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")

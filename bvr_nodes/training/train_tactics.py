@@ -27,8 +27,12 @@ a BIF / XMLBIF / NPZ round-trip check (largest posterior difference on the test 
 reloading each file). Beside the model the sidecar itself is copied as
 ``<out>_dataset.json``.
 
+With ``--teacher teacher.json`` the labels are replaced by that teacher table's before the fit
+(a ``bvr-improve-tactics`` dataset only: the key needs its ``inside_r_ne`` column). A subset of
+a learnt teacher's overrides, fitted this way, is how each override is tried on its own.
+
 Usage: ``bvr-train-tactics [--dataset out/tactics_dataset] [--out bvr_nodes/models/tactics]
-[--prior backoff] [--seed 0]``
+[--prior backoff] [--seed 0] [--teacher teacher.json]``
 """
 
 from __future__ import annotations
@@ -167,8 +171,12 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
           prior: PriorConfig | None = None, seed: int = 0, command: str = "",
           round_trip_rows: int = 2000, disengage_when_empty: bool | None = None,
           keep_in_area: bool | None = None,
-          maneuvers: Mapping[str, Any] | None = None) -> dict[str, Any]:
+          maneuvers: Mapping[str, Any] | None = None,
+          teacher: Mapping[str, str] | None = None) -> dict[str, Any]:
     """Fit on the train split, evaluate on the test split, save; returns the metadata.
+    ``teacher``: relabel every row with this teacher table (key → maneuver where it differs
+    from the expert, :func:`~bvr_nodes.training.improve_tactics.load_teacher`) before the fit;
+    the dataset must be a ``bvr-improve-tactics`` one (its rows carry ``inside_r_ne``).
     ``maneuvers``: :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys the network
     is to be flown with (metadata ``maneuvers``, read by the Tactician); ``None``: as the
     dataset's labels were flown (its sidecar's ``tactics.maneuver_config``), else the
@@ -183,6 +191,15 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
         rows = read_rows(dataset_dir / sidecar.get("csv", "dataset.csv"))
     except (OSError, ValueError) as exc:
         raise ConfigError(f"--dataset: {exc}") from exc
+    if teacher is not None:
+        from bvr_nodes.training.improve_tactics import row_key, teacher_label
+
+        if rows and "inside_r_ne" not in rows[0]:
+            raise ConfigError(f"--teacher: {dataset_dir} has no inside_r_ne column, so its rows' "
+                              "teacher keys are unknown (bvr-improve-tactics writes it, "
+                              "bvr-make-dataset does not)")
+        for r in rows:
+            r["expert_maneuver"] = teacher_label(teacher, row_key(r))
     train_rows = [r for r in rows if r["split"] == "train"]
     test_rows = [r for r in rows if r["split"] == "test"]
     if not train_rows or not test_rows:
@@ -223,6 +240,7 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
         "keep_in_area": bool(sidecar.get("tactics", {}).get("keep_in_area", False)
                              if keep_in_area is None else keep_in_area),
         **({"maneuvers": dict(flown)} if flown else {}),
+        **({"teacher_overrides": dict(sorted(teacher.items()))} if teacher is not None else {}),
         "evaluation": evaluation,
         "train_rows": len(train_rows), "test_rows": len(test_rows),
         "train_engagements": len({r["engagement"] for r in train_rows}),
@@ -271,6 +289,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="ManeuverConfig keys the network is to be flown with (recorded in its "
                     "metadata, as tactics_node's maneuver_config; default: as the dataset's "
                     "labels were flown, else the library defaults)")
+    ap.add_argument("--teacher", default=None, metavar="JSON",
+                    help="relabel the rows with this teacher table (a bvr-improve-tactics "
+                    "teacher.json, or a subset of one) before the fit; needs a "
+                    "bvr-improve-tactics dataset")
     args = ap.parse_args(argv)
     command = " ".join(["bvr-train-tactics", *(sys.argv[1:] if argv is None else argv)])
     try:
@@ -283,9 +305,14 @@ def main(argv: list[str] | None = None) -> int:
                 maneuvers = load_maneuver_config(args.maneuver_config)
             except ConfigError as exc:
                 raise ConfigError(f"--maneuver-config: {exc}") from exc
+        teacher = None
+        if args.teacher is not None:
+            from bvr_nodes.training.improve_tactics import load_teacher
+
+            teacher = load_teacher(args.teacher)
         meta = train(args.dataset, args.out, prior, args.seed, command,
                      disengage_when_empty=args.disengage_when_empty,
-                     keep_in_area=args.keep_in_area, maneuvers=maneuvers)
+                     keep_in_area=args.keep_in_area, maneuvers=maneuvers, teacher=teacher)
     except ConfigError as exc:
         print(f"bvr-train-tactics: {exc}", file=sys.stderr)
         return 2

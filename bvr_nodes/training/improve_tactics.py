@@ -120,9 +120,13 @@ class ExploringTactician(Tactician):
     """
 
     def __init__(self, selector: TacticTables, *, epsilon: float, hold_s: float, seed: int,
-                 sample_s: float = 1.0, **kwargs: Any) -> None:
+                 sample_s: float = 1.0, branch: tuple[float, str] | None = None,
+                 **kwargs: Any) -> None:
         super().__init__("bayes", selector, **kwargs)
         self.epsilon, self.hold_ns = float(epsilon), round(hold_s * NS_PER_S)
+        # A forced option (the rollout teacher's branch): maneuver, from this sim time, hold_s.
+        self._branch = (None if branch is None
+                        else (round(branch[0] * NS_PER_S), Maneuver(branch[1])))
         self.sample_ns = round(sample_s * NS_PER_S)
         self.rng = np.random.default_rng(seed)
         self.samples: list[tuple[str, str, float, bool, dict[str, str]]] = []
@@ -140,6 +144,9 @@ class ExploringTactician(Tactician):
         empty = self._disengages(situation)
         if self._option is not None and (stamp_ns >= self._option[1] or empty):
             self._option = None
+        if self._branch is not None and stamp_ns >= self._branch[0] and not empty:
+            self._option = (self._branch[1], stamp_ns + self.hold_ns)
+            self._branch = None
         if self._option is None and not empty and stamp_ns >= self._next_check_ns:
             self._next_check_ns = stamp_ns + self.gate.period_ns
             if self.rng.random() < self.epsilon:
@@ -178,6 +185,7 @@ class RoundJob:
     | epsilon, hold_s | exploration (0: greedy, the held-out rounds) |
     | base, max_time_s, actor_model | scenario, time limit, actor |
     | keep_in_area | the learner (and ``self``) bend headings away from the area's boundary, as the shipped AI flies (:class:`~bvr_nodes.core.tactics.tactics.Tactician`) |
+    | branch | ``(time_s, maneuver)``: from that sim time the learner flies that maneuver for ``hold_s``, then its network again (the rollout teacher's branches; ``None``: no branch) |
     """
 
     index: int
@@ -191,6 +199,7 @@ class RoundJob:
     max_time_s: float
     actor_model: str
     keep_in_area: bool = True
+    branch: tuple[float, str] | None = None
 
 
 @functools.cache
@@ -211,7 +220,8 @@ def play(job: RoundJob) -> dict[str, Any]:
     area = DoctrineConfig(area_radius_m=keep_in_radius_m(scenario.rules))
     learner = ExploringTactician(_tables(job.network), epsilon=job.epsilon, hold_s=job.hold_s,
                                  seed=job.seed * 7919 + job.index, doctrine_config=area,
-                                 disengage_when_empty=True, keep_in_area=job.keep_in_area)
+                                 disengage_when_empty=True, keep_in_area=job.keep_in_area,
+                                 branch=job.branch)
     if job.opponent == "self":
         other = Tactician("bayes", _tables(job.network), doctrine_config=area,
                           disengage_when_empty=True, keep_in_area=job.keep_in_area)
@@ -448,6 +458,7 @@ def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], workers: int, ray: str
     key = {"jobs": [[j.index, j.seed, j.learner, j.opponent, digest(_npz(j.network)),
                      j.epsilon, j.hold_s, j.max_time_s, digest(Path(j.actor_model))]
                     + ([] if not j.keep_in_area else ["keep_in"])
+                    + ([] if j.branch is None else ["branch", *j.branch])
                     for j in jobs],
            # The scenario's content, not its path: a field added or a default changed (session
            # 6: full fuel) changes every round, and a cache keyed on the path reused stale ones.

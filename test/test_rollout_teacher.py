@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 
 import pytest
 
@@ -87,6 +88,17 @@ def test_one_short_run_end_to_end(tmp_path, capsys):
     assert {r["split"] for r in rows} == {"train", "test"}
     assert all(r["expert_maneuver"] == it.teacher_label(teacher, it.row_key(r)) for r in rows)
     assert TacticTables.load(out / "network.bif").metadata["dataset"]["labeller"] == "outcome_teacher"
+    # Again from the cached rounds, the network fitted on another dataset relabelled by T.
+    other = tmp_path / "other"
+    shutil.copytree(out / "dataset", other)
+    args = ["--rounds", "2", "--points", "1", "--horizon-s", "40", "--max-time", "80",
+            "--holdout-rounds", "2", "--holdout", "disciplined", "--min-points", "2",
+            "--workers", "1", "--out", str(out), "--no-progress"]
+    assert rt.main([*args, "--fit-dataset", str(other)]) == 0
+    meta = TacticTables.load(out / "network.bif").metadata
+    assert meta["teacher_overrides"] == teacher
     capsys.readouterr()
+    assert rt.main([*args, "--fit-dataset", str(tmp_path / "nowhere")]) == 2
+    assert "--fit-dataset" in capsys.readouterr().err
     assert rt.main(["--rounds", "1", "--out", str(tmp_path / "x")]) == 2
     assert "--rounds" in capsys.readouterr().err

@@ -16,6 +16,13 @@ each other maneuver, forced for ``--hold-s``, and the outcomes are compared pair
 | 5 | teacher T(key) = the maneuver of largest mean A where that mean exceeds ``--z`` standard errors, over ≥ ``--min-points`` points; elsewhere the expert |
 | 6 | relabel every base sample with T and fit the paper's network (``bvr-train-tactics``' fit; test split: greedy rounds of the start network against ``--holdout`` opponents) |
 
+The base rounds see only the configurations the learner meets greedily: 160 rounds (54,009
+rows) left 670 of the 1,728 full configurations to the prior, and the network fitted on them
+flew worse than its start (session 9, docs/tactics.md). ``--fit-dataset DIR`` fits on a larger
+``bvr-improve-tactics`` dataset of the same learner instead (its exploration covers more),
+relabelled by T as ``bvr-train-tactics --teacher`` does; the rollout's own dataset is still
+written.
+
 The key is :func:`~bvr_nodes.training.improve_tactics.teacher_key`'s (the nine hard states and
 whether the track is inside R_ne). Outputs (``--out DIR``): ``teacher.json`` (the
 ``bvr-improve-tactics`` format, so ``bvr-train-tactics --teacher`` reads it),
@@ -135,7 +142,7 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
             seed: int = 20_000, workers: int = 2, ray: str | None = None,
             max_time_s: float = 600.0, scenario: str | None = None,
             actor_model: str | None = None, progress: bool = False,
-            command: str = "") -> dict[str, Any]:
+            fit_dataset: str | None = None, command: str = "") -> dict[str, Any]:
     """Run the module table; returns the summary written to ``summary.json``."""
     from bvr_nodes.training.train_tactics import train  # pgmpy: only here
 
@@ -154,6 +161,8 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
             raise ConfigError(f"opponent {o!r} is not one of {it.OPPONENTS}")
     if not os.path.isfile(start):
         raise ConfigError(f"--start: no network at {start}")
+    if fit_dataset is not None and not os.path.isfile(os.path.join(fit_dataset, "dataset.json")):
+        raise ConfigError(f"--fit-dataset: no dataset.json in {fit_dataset}")
     actor_model = actor_model or default_actor_path()
     if scenario is None:
         from bvr_nodes.nodes import share_path  # the share-folder lookup; imports no rclpy
@@ -174,6 +183,7 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
                 "opponents": list(opponents), "holdout": list(holdout),
                 "holdout_rounds": holdout_rounds, "seed": seed, "max_time_s": max_time_s,
                 "actor_model": actor_model, "maneuver_config": flies,
+                "fit_dataset": fit_dataset,
                 "scenario": scenario or "config/scenario_default.yaml (package default)"}
     jobs = it._jobs(0, rounds, seed, opponents, str(start), 0.0, hold_s, base_scenario,
                     max_time_s, actor_model)
@@ -205,7 +215,8 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
                "wall_time_s": round(time.perf_counter() - t0, 1)}
     it.write_dataset(out / "dataset", base, held, teacher, half_life_s, miss_cost,
                      {"settings": settings, "summary": summary}, flies)
-    train(out / "dataset", out / "network", command=command)
+    train(out / "dataset" if fit_dataset is None else fit_dataset, out / "network",
+          command=command, teacher=None if fit_dataset is None else teacher)
     (out / "teacher.json").write_text(json.dumps(
         {"format": it.TEACHER_FORMAT, "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
          "overrides": dict(sorted(teacher.items()))}, indent=1) + "\n", encoding="utf-8")
@@ -246,6 +257,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     p.add_argument("--ray", default=os.environ.get("RAY_ADDRESS"),
                    help="run the rounds as Ray tasks on this cluster ('local': start one)")
+    p.add_argument("--fit-dataset", default=None, metavar="DIR",
+                   help="fit the network on this bvr-improve-tactics dataset, relabelled by "
+                   "the teacher (default: the rollout's own base rounds)")
     p.add_argument("--out", default="runs/rollout_teacher")
     p.add_argument("--no-progress", action="store_true")
     return p.parse_args(argv)
@@ -263,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
             holdout_rounds=args.holdout_rounds, seed=args.seed, workers=args.workers,
             ray=args.ray, max_time_s=args.max_time_s, scenario=args.scenario,
             actor_model=args.actor_model, progress=not args.no_progress,
-            command="bvr-rollout-teacher " + " ".join(sys.argv[1:] if argv is None else argv))
+            fit_dataset=args.fit_dataset, command="bvr-rollout-teacher " + " ".join(sys.argv[1:] if argv is None else argv))
     except (ConfigError, ValueError) as exc:
         print(f"bvr-rollout-teacher: {exc}", file=sys.stderr)
         return 2

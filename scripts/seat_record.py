@@ -3,8 +3,8 @@
 Reads the ``results.json`` of ``bvr-tournament`` runs (e.g. Experiment 2 on two seed sets) and
 prints, per opponent of ``--seat``: rounds, W / D / L, W − L per round, win rate and engagement
 losses (destroyed) per round with their 95 % intervals (the tournament's own
-``net_score`` / ``wilson``), and the rounds in which the seat never fired (docs/tactics.md,
-"Session 8").
+``net_score`` / ``wilson``), the rounds in which the seat never fired (docs/tactics.md,
+"Session 8"), and each outcome by how many missiles the seat fired in it (session 9).
 
     .venv/bin/python scripts/seat_record.py docs/experiment2_session8/shipped \\
         docs/experiment2_session8/shipped_seeds50
@@ -39,6 +39,8 @@ def main() -> None:
             t[r["outcome"][me]] += 1
             t["destroyed"] += r["status"][me] == DESTROYED
             t["never_fired"] += not any(x["aircraft"] == me for x in r["launches"])
+            shots = sum(x["aircraft"] == me for x in r["launches"])
+            t[f"{r['outcome'][me]} after {shots} shots"] += 1
     for opp, t in rec.items():
         n, w, d, lost = t["rounds"], t["win"], t["draw"], t["loss"]
         net = net_score(w, d, lost)
@@ -48,6 +50,8 @@ def main() -> None:
               f"win {w / n:.3f} [{win[0]:.3f}, {win[1]:.3f}], "
               f"losses {t['destroyed'] / n:.3f} [{loss[0]:.3f}, {loss[1]:.3f}], "
               f"never fired {t['never_fired']}")
+        print("  outcome by own launches: " + ", ".join(
+            f"{k.replace(' shots', '')}: {v}" for k, v in sorted(t.items()) if " after " in k))
 
 
 if __name__ == "__main__":

@@ -353,6 +353,39 @@ def load_teacher(path: str | os.PathLike) -> dict[str, str]:
     return {str(k): str(v) for k, v in overrides.items()}
 
 
+def save_teacher(path: str | os.PathLike, teacher: Mapping[str, str]) -> None:
+    """Write ``teacher`` (key → maneuver where it differs from the expert) as a
+    ``teacher.json`` that :func:`load_teacher` reads."""
+    Path(path).write_text(json.dumps(
+        {"format": TEACHER_FORMAT, "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
+         "overrides": dict(sorted(teacher.items()))}, indent=1) + "\n", encoding="utf-8")
+
+
+def check_ranges(checks: Sequence[tuple[str, float, float, float]]) -> None:
+    """:class:`ConfigError` for the first ``(flag, value, low, high)`` out of its range."""
+    for flag, value, lo, hi in checks:
+        if not lo <= value <= hi:
+            raise ConfigError(f"{flag}: {value} is out of range [{lo}, {hi}]")
+
+
+def check_seats(start: str, opponents: Sequence[str]) -> None:
+    """:class:`ConfigError` for an unknown opponent or a missing start network."""
+    for o in opponents:
+        if o not in OPPONENTS:
+            raise ConfigError(f"opponent {o!r} is not one of {OPPONENTS}")
+    if not os.path.isfile(start):
+        raise ConfigError(f"--start: no network at {start}")
+
+
+def load_base_scenario(scenario: str | None) -> Scenario:
+    """The scenario the rounds' geometry is drawn around (``None``: the package's default)."""
+    if scenario is None:
+        from bvr_nodes.nodes import share_path  # the share-folder lookup; imports no rclpy
+
+        return load_scenario(share_path("config", "scenario_default.yaml"))
+    return load_scenario(scenario)
+
+
 def row_key(row: Mapping[str, str]) -> str:
     """The teacher key of a dataset row written by :func:`write_dataset` (it has
     ``inside_r_ne``)."""
@@ -495,27 +528,16 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
     """Run the iterations of the module table; returns the summary written to ``summary.json``."""
     from bvr_nodes.training.train_tactics import train  # pgmpy: only here
 
-    for flag, value, lo, hi in (("--iterations", iterations, 1, 50), ("--rounds", rounds, 2, 100_000),
-                                ("--holdout-rounds", holdout_rounds, 2, 100_000),
-                                ("--epsilon", epsilon, 0.0, 1.0), ("--hold-s", hold_s, 0.2, 600.0),
-                                ("--half-life-s", half_life_s, 1.0, 3600.0),
-                                ("--miss-cost", miss_cost, 0.0, 10.0),
-                                ("--min-rounds", min_rounds, 2, 100_000), ("--z", z, 0.0, 10.0),
-                                ("--workers", workers, 1, 256)):
-        if not lo <= value <= hi:
-            raise ConfigError(f"{flag}: {value} is out of range [{lo}, {hi}]")
-    for o in (*opponents, *holdout):
-        if o not in OPPONENTS:
-            raise ConfigError(f"opponent {o!r} is not one of {OPPONENTS}")
-    if not os.path.isfile(start):
-        raise ConfigError(f"--start: no network at {start}")
+    check_ranges((("--iterations", iterations, 1, 50), ("--rounds", rounds, 2, 100_000),
+                  ("--holdout-rounds", holdout_rounds, 2, 100_000),
+                  ("--epsilon", epsilon, 0.0, 1.0), ("--hold-s", hold_s, 0.2, 600.0),
+                  ("--half-life-s", half_life_s, 1.0, 3600.0),
+                  ("--miss-cost", miss_cost, 0.0, 10.0),
+                  ("--min-rounds", min_rounds, 2, 100_000), ("--z", z, 0.0, 10.0),
+                  ("--workers", workers, 1, 256)))
+    check_seats(start, (*opponents, *holdout))
     actor_model = actor_model or default_actor_path()
-    if scenario is None:
-        from bvr_nodes.nodes import share_path  # the share-folder lookup; imports no rclpy
-
-        base = load_scenario(share_path("config", "scenario_default.yaml"))
-    else:
-        base = load_scenario(scenario)
+    base = load_base_scenario(scenario)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -572,9 +594,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
                "teacher_overrides": len(teacher), "wall_time_s": round(time.perf_counter() - t0, 1)}
     write_dataset(out / "dataset", every, held, teacher, half_life_s, miss_cost,
                   {"settings": settings, "summary": summary}, flies)
-    (out / "teacher.json").write_text(json.dumps(
-        {"format": TEACHER_FORMAT, "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
-         "overrides": dict(sorted(teacher.items()))}, indent=1) + "\n", encoding="utf-8")
+    save_teacher(out / "teacher.json", teacher)
     shutil.copyfile(out / "dataset" / "dataset.json", out / "dataset_summary.json")
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
     return summary
@@ -603,23 +623,39 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="rounds a (key, maneuver) needs before it can change the teacher")
     p.add_argument("--z", type=float, default=1.0,
                    help="standard errors by which a maneuver must beat the teacher's")
-    p.add_argument("--seed", type=int, default=10_000, help="first geometry seed")
+    add_round_arguments(p, seed=10_000, out="runs/improve_tactics")
+    return p.parse_args(argv)
+
+
+def add_round_arguments(p: argparse.ArgumentParser, seed: int, out: str) -> None:
+    """The arguments of how and where the rounds are flown (both teachers' commands)."""
+    p.add_argument("--seed", type=int, default=seed, help="first geometry seed")
     p.add_argument("--max-time", dest="max_time_s", type=float, default=600.0)
     p.add_argument("--scenario", default=None, help="scenario YAML (default: the package's)")
     p.add_argument("--actor-model", default=None, help="actor (default: shipped php_row.pt)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     p.add_argument("--ray", default=os.environ.get("RAY_ADDRESS"),
                    help="run the rounds as Ray tasks on this cluster ('local': start one)")
-    p.add_argument("--out", default="runs/improve_tactics")
+    p.add_argument("--out", default=out)
     p.add_argument("--no-progress", action="store_true")
-    return p.parse_args(argv)
+
+
+def run_command(prog: str, run: Any) -> dict[str, Any] | None:
+    """``run()``'s summary, or ``None`` after a one-line error on stderr (bad input, no Ray)."""
+    try:
+        return run()
+    except (ConfigError, ValueError) as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+    except ImportError as exc:
+        print(f"{prog}: --ray needs Ray ({exc}); pip install -r requirements-ray.txt",
+              file=sys.stderr)
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    try:
-        summary = improve(
-            args.out, args.start, iterations=args.iterations, rounds=args.rounds,
+    summary = run_command("bvr-improve-tactics", lambda: improve(
+        args.out, args.start, iterations=args.iterations, rounds=args.rounds,
             holdout_rounds=args.holdout_rounds,
             opponents=[o for o in args.opponents.split(",") if o],
             holdout=[o for o in args.holdout.split(",") if o], epsilon=args.epsilon,
@@ -627,13 +663,8 @@ def main(argv: list[str] | None = None) -> int:
             min_rounds=args.min_rounds, z=args.z, seed=args.seed, workers=args.workers,
             ray=args.ray, max_time_s=args.max_time_s, scenario=args.scenario,
             actor_model=args.actor_model, progress=not args.no_progress,
-            command="bvr-improve-tactics " + " ".join(sys.argv[1:] if argv is None else argv))
-    except (ConfigError, ValueError) as exc:
-        print(f"bvr-improve-tactics: {exc}", file=sys.stderr)
-        return 2
-    except ImportError as exc:
-        print(f"bvr-improve-tactics: --ray needs Ray ({exc}); pip install -r requirements-ray.txt",
-              file=sys.stderr)
+            command="bvr-improve-tactics " + " ".join(sys.argv[1:] if argv is None else argv)))
+    if summary is None:
         return 2
     print(json.dumps({k: summary[k] for k in ("iterations", "holdout_record", "wall_time_s")},
                      indent=1))

@@ -51,8 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from bvr_nodes.core.common.config import ConfigError, load_scenario
-from bvr_nodes.core.sensing import fuzzy
+from bvr_nodes.core.common.config import ConfigError
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.training import improve_tactics as it
@@ -146,30 +145,18 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
     """Run the module table; returns the summary written to ``summary.json``."""
     from bvr_nodes.training.train_tactics import train  # pgmpy: only here
 
-    for flag, value, lo, hi in (("--rounds", rounds, 2, 100_000), ("--points", points, 1, 1000),
-                                ("--hold-s", hold_s, 0.2, 600.0),
-                                ("--horizon-s", horizon_s, 1.0, 3600.0),
-                                ("--half-life-s", half_life_s, 1.0, 3600.0),
-                                ("--miss-cost", miss_cost, 0.0, 10.0),
-                                ("--min-points", min_points, 2, 100_000), ("--z", z, 0.0, 10.0),
-                                ("--holdout-rounds", holdout_rounds, 2, 100_000),
-                                ("--workers", workers, 1, 256)):
-        if not lo <= value <= hi:
-            raise ConfigError(f"{flag}: {value} is out of range [{lo}, {hi}]")
-    for o in (*opponents, *holdout):
-        if o not in it.OPPONENTS:
-            raise ConfigError(f"opponent {o!r} is not one of {it.OPPONENTS}")
-    if not os.path.isfile(start):
-        raise ConfigError(f"--start: no network at {start}")
+    it.check_ranges((("--rounds", rounds, 2, 100_000), ("--points", points, 1, 1000),
+                     ("--hold-s", hold_s, 0.2, 600.0), ("--horizon-s", horizon_s, 1.0, 3600.0),
+                     ("--half-life-s", half_life_s, 1.0, 3600.0),
+                     ("--miss-cost", miss_cost, 0.0, 10.0),
+                     ("--min-points", min_points, 2, 100_000), ("--z", z, 0.0, 10.0),
+                     ("--holdout-rounds", holdout_rounds, 2, 100_000),
+                     ("--workers", workers, 1, 256)))
+    it.check_seats(start, (*opponents, *holdout))
     if fit_dataset is not None and not os.path.isfile(os.path.join(fit_dataset, "dataset.json")):
         raise ConfigError(f"--fit-dataset: no dataset.json in {fit_dataset}")
     actor_model = actor_model or default_actor_path()
-    if scenario is None:
-        from bvr_nodes.nodes import share_path  # the share-folder lookup; imports no rclpy
-
-        base_scenario = load_scenario(share_path("config", "scenario_default.yaml"))
-    else:
-        base_scenario = load_scenario(scenario)
+    base_scenario = it.load_base_scenario(scenario)
     try:
         flies = dict(it._tables(str(start)).metadata.get("maneuvers") or {})
     except ValueError as exc:
@@ -217,9 +204,7 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
                      {"settings": settings, "summary": summary}, flies)
     train(out / "dataset" if fit_dataset is None else fit_dataset, out / "network",
           command=command, teacher=None if fit_dataset is None else teacher)
-    (out / "teacher.json").write_text(json.dumps(
-        {"format": it.TEACHER_FORMAT, "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
-         "overrides": dict(sorted(teacher.items()))}, indent=1) + "\n", encoding="utf-8")
+    it.save_teacher(out / "teacher.json", teacher)
     (out / "advantages.json").write_text(json.dumps(
         {k: {m: dataclasses.asdict(a) for m, a in sorted(by_m.items())}
          for k, by_m in sorted(adv.items())}, indent=1) + "\n", encoding="utf-8")
@@ -250,40 +235,27 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--holdout", default=",".join(it.HOLDOUT_OPPONENTS),
                    help="opponents of the test split's rounds")
     p.add_argument("--holdout-rounds", type=int, default=50)
-    p.add_argument("--seed", type=int, default=20_000, help="first geometry seed")
-    p.add_argument("--max-time", dest="max_time_s", type=float, default=600.0)
-    p.add_argument("--scenario", default=None, help="scenario YAML (default: the package's)")
-    p.add_argument("--actor-model", default=None, help="actor (default: shipped php_row.pt)")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    p.add_argument("--ray", default=os.environ.get("RAY_ADDRESS"),
-                   help="run the rounds as Ray tasks on this cluster ('local': start one)")
     p.add_argument("--fit-dataset", default=None, metavar="DIR",
                    help="fit the network on this bvr-improve-tactics dataset, relabelled by "
                    "the teacher (default: the rollout's own base rounds)")
-    p.add_argument("--out", default="runs/rollout_teacher")
-    p.add_argument("--no-progress", action="store_true")
+    it.add_round_arguments(p, seed=20_000, out="runs/rollout_teacher")
     return p.parse_args(argv)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    try:
-        summary = rollout(
-            args.out, args.start, rounds=args.rounds, points=args.points, hold_s=args.hold_s,
-            horizon_s=args.horizon_s, half_life_s=args.half_life_s, miss_cost=args.miss_cost,
-            min_points=args.min_points, z=args.z,
-            opponents=[o for o in args.opponents.split(",") if o],
-            holdout=[o for o in args.holdout.split(",") if o],
-            holdout_rounds=args.holdout_rounds, seed=args.seed, workers=args.workers,
-            ray=args.ray, max_time_s=args.max_time_s, scenario=args.scenario,
-            actor_model=args.actor_model, progress=not args.no_progress,
-            fit_dataset=args.fit_dataset, command="bvr-rollout-teacher " + " ".join(sys.argv[1:] if argv is None else argv))
-    except (ConfigError, ValueError) as exc:
-        print(f"bvr-rollout-teacher: {exc}", file=sys.stderr)
-        return 2
-    except ImportError as exc:
-        print(f"bvr-rollout-teacher: --ray needs Ray ({exc}); pip install -r requirements-ray.txt",
-              file=sys.stderr)
+    summary = it.run_command("bvr-rollout-teacher", lambda: rollout(
+        args.out, args.start, rounds=args.rounds, points=args.points, hold_s=args.hold_s,
+        horizon_s=args.horizon_s, half_life_s=args.half_life_s, miss_cost=args.miss_cost,
+        min_points=args.min_points, z=args.z,
+        opponents=[o for o in args.opponents.split(",") if o],
+        holdout=[o for o in args.holdout.split(",") if o],
+        holdout_rounds=args.holdout_rounds, seed=args.seed, workers=args.workers,
+        ray=args.ray, max_time_s=args.max_time_s, scenario=args.scenario,
+        actor_model=args.actor_model, progress=not args.no_progress,
+        fit_dataset=args.fit_dataset,
+        command="bvr-rollout-teacher " + " ".join(sys.argv[1:] if argv is None else argv)))
+    if summary is None:
         return 2
     print(json.dumps({k: summary[k] for k in ("base_record", "holdout_record", "points",
                                               "branches", "teacher_overrides", "overrides",

@@ -53,7 +53,7 @@ import shutil
 import sys
 import time
 from collections import Counter, defaultdict
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -161,10 +161,8 @@ class ExploringTactician(Tactician):
         if not empty and stamp_ns >= self._next_sample_ns:
             self._next_sample_ns = stamp_ns + self.sample_ns
             row = ds.situation_row(situation)
-            states = {v: (row[v] or None) for v in fuzzy.VARIABLES}
-            e = inside_no_escape(situation)
-            row["inside_r_ne"] = "1" if e else "0"
-            self.samples.append((teacher_key(states, e), d.maneuver.value, situation.time_s,
+            row["inside_r_ne"] = "1" if inside_no_escape(situation) else "0"
+            self.samples.append((row_key(row), d.maneuver.value, situation.time_s,
                                  self._option is not None, row))
         return d
 
@@ -640,7 +638,7 @@ def add_round_arguments(p: argparse.ArgumentParser, seed: int, out: str) -> None
     p.add_argument("--no-progress", action="store_true")
 
 
-def run_command(prog: str, run: Any) -> dict[str, Any] | None:
+def run_command(prog: str, run: Callable[[], dict[str, Any]]) -> dict[str, Any] | None:
     """``run()``'s summary, or ``None`` after a one-line error on stderr (bad input, no Ray)."""
     try:
         return run()
@@ -656,14 +654,14 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     summary = run_command("bvr-improve-tactics", lambda: improve(
         args.out, args.start, iterations=args.iterations, rounds=args.rounds,
-            holdout_rounds=args.holdout_rounds,
-            opponents=[o for o in args.opponents.split(",") if o],
-            holdout=[o for o in args.holdout.split(",") if o], epsilon=args.epsilon,
-            hold_s=args.hold_s, half_life_s=args.half_life_s, miss_cost=args.miss_cost,
-            min_rounds=args.min_rounds, z=args.z, seed=args.seed, workers=args.workers,
-            ray=args.ray, max_time_s=args.max_time_s, scenario=args.scenario,
-            actor_model=args.actor_model, progress=not args.no_progress,
-            command="bvr-improve-tactics " + " ".join(sys.argv[1:] if argv is None else argv)))
+        holdout_rounds=args.holdout_rounds,
+        opponents=[o for o in args.opponents.split(",") if o],
+        holdout=[o for o in args.holdout.split(",") if o], epsilon=args.epsilon,
+        hold_s=args.hold_s, half_life_s=args.half_life_s, miss_cost=args.miss_cost,
+        min_rounds=args.min_rounds, z=args.z, seed=args.seed, workers=args.workers,
+        ray=args.ray, max_time_s=args.max_time_s, scenario=args.scenario,
+        actor_model=args.actor_model, progress=not args.no_progress,
+        command="bvr-improve-tactics " + " ".join(sys.argv[1:] if argv is None else argv)))
     if summary is None:
         return 2
     print(json.dumps({k: summary[k] for k in ("iterations", "holdout_record", "wall_time_s")},

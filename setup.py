@@ -23,6 +23,7 @@ TOOLS = {
     "bvr-train-tactics": "bvr_nodes.training.train_tactics:main",
     "bvr-improve-tactics": "bvr_nodes.training.improve_tactics:main",
     "bvr-rollout-teacher": "bvr_nodes.training.rollout_teacher:main",
+    "bvr-policy-teacher": "bvr_nodes.training.policy_teacher:main",
     "bvr-acmi": "bvr_nodes.analysis.acmi:main",
     "bvr-engage": "bvr_nodes.orchestrator:main",
     "bvr-report": "bvr_nodes.analysis.report:main",

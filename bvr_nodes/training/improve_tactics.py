@@ -96,6 +96,12 @@ def teacher_key(states: Mapping[str, str | None], inside_r_ne: bool) -> str:
     return "|".join([*(states.get(v) or "" for v in fuzzy.VARIABLES), "1" if inside_r_ne else "0"])
 
 
+def parent_key(key: str) -> str:
+    """The nine hard states of a teacher key, without the R_ne flag: what the network sees,
+    so a teacher table keyed this way is one the network can represent exactly."""
+    return key.rsplit("|", 1)[0]
+
+
 def key_states(key: str) -> dict[str, str | None]:
     """The nine hard states of a teacher key (``None`` = unknown)."""
     parts = key.split("|")
@@ -116,13 +122,21 @@ class ExploringTactician(Tactician):
     option: a uniformly drawn maneuver other than the one flown, held for ``hold_s`` whatever
     the gate says (Tail Escape included: whether it pays is what is being measured). Samples
     are taken only while the network decides (not while out of missiles, when the disengage
-    flies): ``(key, maneuver flown, time_s, exploring, dataset row)``.
+    flies): ``(key, maneuver flown, time_s, exploring, dataset row)``. ``keys_seen`` holds the
+    :func:`parent_key` of every situation it decided on (every step, not only the samples):
+    a round that never met a key is flown the same by a policy that differs only there.
+
+    ``overrides`` (parent key → maneuver; the policy teacher's candidate tables) replace the
+    network's posterior by that maneuver's one-hot wherever the situation's parent key is
+    listed, as a network fitted to those labels decides.
     """
 
     def __init__(self, selector: TacticTables, *, epsilon: float, hold_s: float, seed: int,
                  sample_s: float = 1.0, branch: tuple[float, str] | None = None,
-                 **kwargs: Any) -> None:
+                 overrides: Mapping[str, str] | None = None, **kwargs: Any) -> None:
         super().__init__("bayes", selector, **kwargs)
+        self.overrides = {k: Maneuver(m) for k, m in (overrides or {}).items()}
+        self.keys_seen: set[str] = set()
         self.epsilon, self.hold_ns = float(epsilon), round(hold_s * NS_PER_S)
         # A forced option (the rollout teacher's branch): maneuver, from this sim time, hold_s.
         self._branch = (None if branch is None
@@ -138,10 +152,21 @@ class ExploringTactician(Tactician):
         super().reset()
         self._option, self._flown = None, None
         self._next_check_ns = self._next_sample_ns = -1
+        self.keys_seen = set()
+
+    def posterior(self, situation: Situation) -> dict[str, float]:
+        if not self.overrides or self._disengages(situation):
+            return super().posterior(situation)
+        m = self.overrides.get(parent_key(teacher_key(fuzzy.hard_states(situation), False)))
+        if m is None:
+            return super().posterior(situation)
+        return {n.value: float(n is m) for n in MANEUVERS}
 
     def decide(self, situation: Situation, stamp_ns: int) -> Decision:
-        d = super().decide(situation, stamp_ns)
         empty = self._disengages(situation)
+        if not empty:
+            self.keys_seen.add(parent_key(teacher_key(fuzzy.hard_states(situation), False)))
+        d = super().decide(situation, stamp_ns)
         if self._option is not None and (stamp_ns >= self._option[1] or empty):
             self._option = None
         if self._branch is not None and stamp_ns >= self._branch[0] and not empty:
@@ -184,6 +209,7 @@ class RoundJob:
     | base, max_time_s, actor_model | scenario, time limit, actor |
     | keep_in_area | the learner (and ``self``) bend headings away from the area's boundary, as the shipped AI flies (:class:`~bvr_nodes.core.tactics.tactics.Tactician`) |
     | branch | ``(time_s, maneuver)``: from that sim time the learner flies that maneuver for ``hold_s``, then its network again (the rollout teacher's branches; ``None``: no branch) |
+    | overrides | ``((parent key, maneuver), ...)``: the learner decides these keys so (:class:`ExploringTactician`; the policy teacher's candidates) |
     """
 
     index: int
@@ -198,6 +224,7 @@ class RoundJob:
     actor_model: str
     keep_in_area: bool = True
     branch: tuple[float, str] | None = None
+    overrides: tuple[tuple[str, str], ...] = ()
 
 
 @functools.cache
@@ -219,7 +246,7 @@ def play(job: RoundJob) -> dict[str, Any]:
     learner = ExploringTactician(_tables(job.network), epsilon=job.epsilon, hold_s=job.hold_s,
                                  seed=job.seed * 7919 + job.index, doctrine_config=area,
                                  disengage_when_empty=True, keep_in_area=job.keep_in_area,
-                                 branch=job.branch)
+                                 branch=job.branch, overrides=dict(job.overrides))
     if job.opponent == "self":
         other = Tactician("bayes", _tables(job.network), doctrine_config=area,
                           disengage_when_empty=True, keep_in_area=job.keep_in_area)
@@ -235,7 +262,8 @@ def play(job: RoundJob) -> dict[str, Any]:
               if e["kind"] == "miss" and e.get("aircraft") == job.learner]
     return {"index": job.index, "seed": job.seed, "opponent": job.opponent,
             "learner": job.learner, "verdict": verdict, "end_time_s": result.sim_time_s,
-            "status": dict(result.status), "miss_times_s": misses, "samples": learner.samples}
+            "status": dict(result.status), "miss_times_s": misses, "samples": learner.samples,
+            "keys_seen": sorted(learner.keys_seen)}
 
 
 SIGN = {"win": 1.0, "loss": -1.0, "draw": 0.0}
@@ -490,12 +518,13 @@ def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], workers: int, ray: str
                      j.epsilon, j.hold_s, j.max_time_s, digest(Path(j.actor_model))]
                     + ([] if not j.keep_in_area else ["keep_in"])
                     + ([] if j.branch is None else ["branch", *j.branch])
+                    + ([] if not j.overrides else ["overrides", *map(list, j.overrides)])
                     for j in jobs],
            # The scenario's content, not its path: a field added or a default changed (session
            # 6: full fuel) changes every round, and a cache keyed on the path reused stale ones.
            "scenario": [json.loads(json.dumps(dataclasses.asdict(b), default=str))
                         for b in scenarios],
-           "learner_samples": "v1"}
+           "learner_samples": "v2"}
     if cache.is_file():
         try:
             with gzip.open(cache, "rt", encoding="utf-8") as fh:

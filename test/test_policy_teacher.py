@@ -1,0 +1,97 @@
+"""bvr-policy-teacher: whole-policy candidates in paired rounds, and one real (short) run."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+
+from bvr_nodes.core.common.config import load_scenario
+from bvr_nodes.core.tactics.tactic_tables import TacticTables
+from bvr_nodes.models import default_actor_path, model_path
+from bvr_nodes.nodes import share_path
+from bvr_nodes.training import improve_tactics as it
+from bvr_nodes.training import policy_teacher as pt
+from bvr_nodes.training.dataset import read_rows
+
+NEAR = "P|Z|Z|S|N|Y|N|Y|N"  # a near track behind the target, no shot: the expert weaves
+
+
+def _r(verdict: str, samples=(), keys=()) -> dict:
+    return {"verdict": verdict, "samples": list(samples), "keys_seen": list(keys)}
+
+
+def test_the_paired_difference_counts_every_round_of_the_set():
+    base = [_r("draw"), _r("draw"), _r("loss"), _r("win")]
+    p = pt.paired(base, {0: _r("win"), 2: _r("win")})
+    assert p.delta == pytest.approx(0.75) and p.flown == 2  # (1 + 0 + 2 + 0) / 4
+    assert p.se == pytest.approx(0.4787, abs=1e-4)
+    assert pt.paired(base, {}).delta == 0.0
+
+
+def test_candidates_are_the_keys_of_most_time_in_rounds_not_won():
+    s = [(f"{NEAR}|0", "s_maneuver", 1.0, False, {})] * 5
+    s += [("||||N|N|N|Y|N|0", "s_maneuver", 1.0, False, {})] * 3
+    base = [_r("draw", s), _r("win", [("Z|Z|Z|S|N|Y|N|Y|Y|1", "weapon_launch", 1.0, False, {})])]
+    assert pt.time_in_unwon(base) == {NEAR: 5.0, "||||N|N|N|Y|N": 3.0}
+    assert pt.candidates_of(base, {}, set(), 1) == [(NEAR, 5.0)]
+    assert pt.candidates_of(base, {}, {NEAR}, 3) == [("||||N|N|N|Y|N", 3.0)]
+    assert pt.candidates_of(base, {NEAR: "climbing_expansion"}, set(), 3)[0][0] != NEAR
+
+
+def test_the_teacher_is_written_for_both_values_of_the_rne_flag():
+    assert pt.label({}, NEAR) == "s_maneuver"
+    assert pt.label({NEAR: "climbing_expansion"}, NEAR) == "climbing_expansion"
+    full = pt.full_keys({NEAR: "climbing_expansion"})
+    assert full == {f"{NEAR}|0": "climbing_expansion", f"{NEAR}|1": "climbing_expansion"}
+    assert it.teacher_label(full, f"{NEAR}|1") == "climbing_expansion"
+
+
+def test_an_override_decides_its_key_and_leaves_a_round_that_never_met_it_alone():
+    scenario = load_scenario(share_path("config", "scenario_default.yaml"))
+    job = it.RoundJob(0, 7, "red", "expert", model_path("tactics.bif"), 0.0, 10.0, scenario,
+                      60.0, default_actor_path())
+    base = it.play(job)
+    assert base["keys_seen"] and all(it.parent_key(k) in base["keys_seen"]
+                                     for k, *_ in base["samples"])
+    # The key the learner spends most time in, decided by another maneuver.
+    key = max(pt.time_in_unwon([{**base, "verdict": "draw"}]).items(), key=lambda kv: kv[1])[0]
+    other = next(m for m in ("tail_escape", "directional_attack") if m != pt.label({}, key))
+    changed = it.play(dataclasses.replace(job, overrides=((key, other),)))
+    flown = [m for k, m, *_ in changed["samples"] if it.parent_key(k) == key]
+    assert flown and set(flown) == {other}
+    # A key the round never met: the same round, sample for sample.
+    unmet = "N|P|N|L|Y|Y|Y|N|Y"
+    assert unmet not in base["keys_seen"]
+    same = it.play(dataclasses.replace(job, overrides=((unmet, "tail_escape"),)))
+    assert [s[:3] for s in same["samples"]] == [s[:3] for s in base["samples"]]
+    assert same["verdict"] == base["verdict"]
+
+
+def test_one_short_run_end_to_end(tmp_path, capsys):
+    out = tmp_path / "pt"
+    args = ["--games", "2", "--max-time", "60", "--keys", "1", "--iterations", "1",
+            "--opponents", "expert", "--holdout", "disciplined", "--holdout-rounds", "2",
+            "--z", "0", "--z-confirm", "-10", "--workers", "1", "--out", str(out),
+            "--no-progress"]
+    assert pt.main(args) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    report = json.loads((out / "report.json").read_text())
+    assert len(report) == 1 and len(report[0]["candidates"]) == 5  # one key, five maneuvers
+    teacher = it.load_teacher(out / "teacher.json")
+    assert len(teacher) == 2 * len(summary["teacher"])
+    rows = read_rows(out / "dataset" / "dataset.csv")
+    assert {r["split"] for r in rows} == {"train", "test"}
+    assert all(r["expert_maneuver"] == it.teacher_label(teacher, it.row_key(r)) for r in rows)
+    assert TacticTables.load(out / "network.bif").metadata["dataset"]["labeller"] == "outcome_teacher"
+    check = summary["network_check"]
+    assert check["rounds"] == 8 and 0 <= check["rounds_with_the_teachers_outcome"] <= 8
+    # A rerun reads every round back (same summary, nothing flown).
+    assert pt.main(args) == 0
+    assert json.loads((out / "summary.json").read_text())["final_record"] == summary["final_record"]
+    capsys.readouterr()
+    assert pt.main(["--games", "1", "--out", str(tmp_path / "x")]) == 2
+    assert "--games" in capsys.readouterr().err
+    assert pt.main(["--confirm-seed", "600", "--out", str(tmp_path / "x")]) == 2
+    assert "--confirm-seed" in capsys.readouterr().err

@@ -91,10 +91,9 @@ class ClockPilot(Node):
         self.on_step: Callable[[int], None] | None = None
         self.pub: dict[str, object] = {}
         self.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK_QOS)
-        for n in NAMES:
-            self.create_subscription(JointState, f"/{n}/state",
-                                     lambda m, n=n: self.states[n].setdefault(
-                                         convert.time_to_ns(m.header.stamp), m), qos.STATE_QOS)
+        self.state_subs = {n: self.create_subscription(
+            JointState, f"/{n}/state", lambda m, n=n: self.states[n].setdefault(
+                convert.time_to_ns(m.header.stamp), m), qos.STATE_QOS) for n in NAMES}
         self.create_subscription(String, "/engagement/events",
                                  lambda m: self.events.append(json.loads(m.data)),
                                  qos.EVENTS_QOS)
@@ -124,6 +123,11 @@ class ClockPilot(Node):
 
     def subscribers(self, topic: str) -> int:
         return self.count_subscribers(topic)
+
+    def states_matched(self) -> bool:
+        """Whether this node's own state readers are matched to a publisher: the graph can list
+        a subscription before the simulator's writer has matched it, and step 0 is then lost."""
+        return all(sub.get_publisher_count() > 0 for sub in self.state_subs.values())
 
     def end(self) -> dict | None:
         return next((e for e in self.events if e.get("kind") == "end"), None)

@@ -206,8 +206,9 @@ def _wait_for_readers(pilot: ClockPilot, readers: int, sim) -> None:
     (the pilot hears states and events itself), so that nothing misses step 0."""
     topics = {**{f"/{n}/state": readers + 1 for n in NAMES}, "/visualization/markers": readers,
               "/engagement/events": readers + 1}
-    assert pilot.spin_until(lambda: all(pilot.subscribers(t) >= k for t, k in topics.items()),
-                            30.0), {t: pilot.subscribers(t) for t in topics} | {
+    assert pilot.spin_until(lambda: pilot.states_matched() and all(
+        pilot.subscribers(t) >= k for t, k in topics.items()), 30.0), {
+        t: pilot.subscribers(t) for t in topics} | {"own readers matched": pilot.states_matched(),
         "sim": sim.stderr()[-2000:]}
 
 

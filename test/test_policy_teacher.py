@@ -79,6 +79,7 @@ def test_one_short_run_end_to_end(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     report = json.loads((out / "report.json").read_text())
     assert len(report) == 1 and len(report[0]["candidates"]) == 5  # one key, five maneuvers
+    assert "### Iteration 0" in (out / "report.md").read_text()
     teacher = it.load_teacher(out / "teacher.json")
     assert len(teacher) == 2 * len(summary["teacher"])
     rows = read_rows(out / "dataset" / "dataset.csv")

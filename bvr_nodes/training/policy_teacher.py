@@ -19,7 +19,7 @@ that met it are flown again, and the comparison is exact pairwise.
 | 2 | candidate keys: the ``--keys`` parent keys (the nine hard states the network sees) where the learner spent the most time in selection rounds it did not win, not tried before |
 | 3 | per candidate key k and each maneuver m it does not fly: π_i with k → m, flown on the selection rounds that met k; Δ = mean over *all* selection rounds of (score' − score), score = +1 won / 0 draw / −1 lost, and its paired standard error. Flown on the first half of the geometries first; only a candidate with Δ > 0 there is flown on the second half |
 | 4 | the best Δ above ``--z`` standard errors is flown on the confirmation rounds that met k; it is kept if its Δ there exceeds ``--z-confirm`` standard errors (else the next best, up to ``--confirm-tries``) |
-| 5 | kept: T_i+1 = T_i + (k → m), π_i+1 = π_i with it, and the rounds that met k are replaced by the candidate's; repeat from 2 for ``--iterations``, or stop when nothing is kept |
+| 5 | kept: T_i+1 = T_i + (k → m), π_i+1 = π_i with it, and the rounds that met k are replaced by the candidate's; else π_i+1 = π_i. Repeat from 2 (the next keys by time) for ``--iterations`` |
 | 6 | relabel every sample of the final rounds (and ``--fit-dataset``'s, if given) with T and fit the paper's network (``bvr-train-tactics``' fit; test split: rounds of the final policy against the ``--holdout`` opponents) |
 | 7 | fly the fitted network, without overrides, on the selection and confirmation rounds: its record against the teacher policy's says whether the network learnt its teacher |
 
@@ -132,6 +132,29 @@ def record_of(results: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """W/D/L per opponent and W − L per round over all."""
     return {"by_opponent": it.record(results),
             "w_minus_l": round(float(np.mean([score(r) for r in results])), 4)}
+
+
+def report_markdown(report: Sequence[Mapping[str, Any]]) -> str:
+    """``report.json`` as tables: per iteration its candidates (Δ ± SE, rounds flown again),
+    confirmations and record."""
+    lines = []
+    for e in report:
+        keys = ", ".join(f"`{c['key']}` ({c['unwon_s']:.0f} s)" for c in e["candidate_keys"])
+        lines += [f"### Iteration {e['iteration']}", "", f"Keys (time in rounds not won): {keys}",
+                  "", "| key | from | to | rounds | Δ W − L per round | SE | flown again |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
+        lines += [f"| `{c['key']}` | {c['from']} | {c['to']} | {c['rounds']} | "
+                  f"{c['delta']:+.3f} | {c['se']:.3f} | {c['flown']} |" for c in e["candidates"]]
+        for c in e["confirmations"]:
+            lines += ["", f"Confirmation of `{c['key']}` → {c['to']}: Δ "
+                      f"{c['confirmation']['delta']:+.3f} ± {c['confirmation']['se']:.3f} "
+                      f"({c['confirmation']['flown']} rounds flown again): "
+                      + ("kept" if c["kept"] else "not kept")]
+        rec = e["record"]
+        after = (f"W − L per round after it: selection {rec['selection']['w_minus_l']:+.3f}, "
+                 f"confirmation {rec['confirmation']['w_minus_l']:+.3f}")
+        lines += ["", after, ""]
+    return "\n".join(lines)
 
 
 class Search:
@@ -272,8 +295,7 @@ def search(out: str | Path, start: str, games: int = 50, seed: int = 600,
         entry["record"] = {"selection": record_of(sel), "confirmation": record_of(conf)}
         report.append(entry)
         (out / "report.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
-        if entry["kept"] is None:
-            break
+        (out / "report.md").write_text(report_markdown(report) + "\n", encoding="utf-8")
     ov_jobs = []
     for n, opp in enumerate(holdout):
         ov_jobs += round_jobs(len(sel_jobs) + len(conf_jobs) + len(ov_jobs), holdout_rounds // 2,

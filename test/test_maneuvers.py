@@ -12,6 +12,7 @@ from bvr_nodes.core.sensing.situation import Situation
 from bvr_nodes.core.tactics.maneuvers import (
     MANEUVER_NAMES,
     MANEUVERS,
+    PURSUIT_SPEED_CAP_MPS,
     FlightSpec,
     Maneuver,
     ManeuverConfig,
@@ -61,6 +62,27 @@ def test_climbing_expansion_closes_on_the_track_and_climbs():
     assert sp.altitude_m - CFG.directional_attack.altitude_m == 2000.0  # Table 1's step
     no_track = setpoint(Maneuver.CLIMBING_EXPANSION, sit(), CFG)
     assert angle_close(no_track.heading_rad, 0.0)  # falls back to P_az
+
+
+def test_pursuit_outruns_a_track_that_runs_and_only_then():
+    cfg = ManeuverConfig(pursuit_margin_mps=30.0)
+    running = {"s_radar_track": True, "target_bearing_rad": 1.0, "v_t_mps": 306.0,
+               "phi_t_rad": 0.2}
+    for m in (Maneuver.S_MANEUVER, Maneuver.CLIMBING_EXPANSION):
+        assert setpoint(m, sit(**running), cfg).speed_mps == pytest.approx(336.0)
+        assert setpoint(m, sit(**running), CFG).speed_mps == 280.0  # margin 0: Table 1
+        # Coming at us (abs phi_T >= 90 deg), slower than the spec, or no track: the spec.
+        assert setpoint(m, sit(**{**running, "phi_t_rad": -2.5}), cfg).speed_mps == 280.0
+        assert setpoint(m, sit(**{**running, "v_t_mps": 200.0}), cfg).speed_mps == 280.0
+        assert setpoint(m, sit(**{**running, "s_radar_track": False}), cfg).speed_mps == 280.0
+        assert setpoint(m, sit(**{**running, "v_t_mps": math.nan}), cfg).speed_mps == 280.0
+        fast = sit(**{**running, "v_t_mps": 420.0})
+        assert setpoint(m, fast, cfg).speed_mps == PURSUIT_SPEED_CAP_MPS
+    # The other maneuvers keep their speeds.
+    assert setpoint(Maneuver.DIRECTIONAL_ATTACK, sit(**running), cfg).speed_mps == 280.0
+    assert setpoint(Maneuver.TAIL_ESCAPE, sit(**running), cfg).speed_mps == 300.0
+    with pytest.raises(ValueError, match="pursuit_margin_mps"):
+        ManeuverConfig.from_dict({"pursuit_margin_mps": -5.0})
 
 
 def test_tail_escape_turns_away_from_the_missile():

@@ -131,6 +131,7 @@ class ManeuverConfig:
     | escape_offset_rad | rad | 0 | tail escape from a warned missile: heading M_az + π ± this, the side nearer own heading; 0 = drag (Table 1), π/2 = beam (a notch) |
     | fire_zone | - | 1 | weapon launch: fire only when ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot now (:func:`shot_ranges_m`); 1 = on the cue alone (the paper), 0 = inside R_ne |
     | search_memory_s | s | 0 | S maneuver and climbing expansion without a track: steer about the last track's bearing for this long after losing it (T_last, :class:`TrackMemory`); 0 = the penetration point at once (Table 1) |
+    | pursuit_margin_mps | m/s | 0 | S maneuver and climbing expansion on a track that runs (its velocity within 90° of the line of sight, abs φT < π/2): fly at least V_T + this, at most :data:`PURSUIT_SPEED_CAP_MPS` (:func:`pursuit_speed_mps`); 0 = the maneuver's own speed (Table 1) |
 
     (*) The default is the scenario origin, which lies between the two start points.
     """
@@ -150,6 +151,7 @@ class ManeuverConfig:
     escape_offset_rad: float = field(default=0.0, metadata=_rng(0.0, math.pi / 2.0))
     fire_zone: float = field(default=1.0, metadata=_rng(0.0, 1.0))
     search_memory_s: float = field(default=0.0, metadata=_rng(0.0, 600.0))
+    pursuit_margin_mps: float = field(default=0.0, metadata=_rng(0.0, 200.0))
 
     @classmethod
     def from_dict(cls, data: typing.Mapping[str, typing.Any]) -> ManeuverConfig:
@@ -257,8 +259,27 @@ def s_pattern_offset(time_s: float, config: ManeuverConfig) -> float:
     return config.s_amplitude_rad if phase < 0.5 * config.s_period_s else -config.s_amplitude_rad
 
 
-def _fly(spec: FlightSpec, heading_rad: float) -> Setpoint:
-    return Setpoint(wrap_2pi(heading_rad), spec.altitude_m, spec.speed_mps, spec.row, False)
+def _fly(spec: FlightSpec, heading_rad: float, speed_mps: float | None = None) -> Setpoint:
+    return Setpoint(wrap_2pi(heading_rad), spec.altitude_m,
+                    spec.speed_mps if speed_mps is None else speed_mps, spec.row, False)
+
+
+#: Fastest pursuit speed (m/s): the top of the actor's training speed targets
+#: (:class:`~bvr_nodes.training.env.EnvConfig` ``target_speed_mps``); faster is untested flight.
+PURSUIT_SPEED_CAP_MPS = 400.0
+
+
+def pursuit_speed_mps(spec: FlightSpec, situation: Situation, config: ManeuverConfig) -> float:
+    """Speed of a maneuver that closes on the track: the spec's, or, with
+    ``pursuit_margin_mps`` > 0 and a track that runs (abs φT < π/2: its velocity points away
+    from us), at least V_T + the margin, capped at :data:`PURSUIT_SPEED_CAP_MPS`. Without it an
+    opponent that turns cold at the tail escape's 300 m/s is never caught by a pursuit at the
+    cruise's 280 m/s (docs/tactics.md, "Session 10")."""
+    v_t, phi_t = situation.v_t_mps, situation.phi_t_rad
+    if (config.pursuit_margin_mps <= 0.0 or not situation.s_radar_track
+            or not _finite(v_t, phi_t) or abs(phi_t) >= 0.5 * math.pi):
+        return spec.speed_mps
+    return max(spec.speed_mps, min(v_t + config.pursuit_margin_mps, PURSUIT_SPEED_CAP_MPS))
 
 
 class TrackMemory:
@@ -300,7 +321,8 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
     if m is Maneuver.DIRECTIONAL_ATTACK:
         return _fly(config.directional_attack, _first_finite(p_az, own))
     if m is Maneuver.CLIMBING_EXPANSION:
-        return _fly(config.climbing_expansion, _first_finite(t_az, t_last, p_az, own))
+        return _fly(config.climbing_expansion, _first_finite(t_az, t_last, p_az, own),
+                    pursuit_speed_mps(config.climbing_expansion, situation, config))
     if m is Maneuver.TAIL_ESCAPE:
         # Run from the missile; without its bearing, from the launcher's track.
         away = _first_finite(situation.missile_bearing_rad + math.pi, t_az + math.pi, own)
@@ -313,7 +335,8 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
                     _first_finite(situation.guided_missile_bearing_rad + off, t_az + off, own))
     if m is Maneuver.S_MANEUVER:
         base = _first_finite(t_az, t_last, p_az, own)
-        return _fly(config.s_maneuver, base + s_pattern_offset(situation.time_s, config))
+        return _fly(config.s_maneuver, base + s_pattern_offset(situation.time_s, config),
+                    pursuit_speed_mps(config.s_maneuver, situation, config))
     # Weapon launch: hold what the aircraft is doing now, fire on the cue.
     hold = config.directional_attack
     return Setpoint(

@@ -15,3 +15,9 @@ s_amplitude_rad: 0.35
 # search_memory_s: for 15 s after a track is lost, search about its last bearing, not about
 # the penetration point.
 search_memory_s: 15
+# pursuit_margin_mps: the S maneuver and the climbing expansion on a track that runs (its
+# velocity within 90 degrees of the line of sight) fly at least the target's speed + 60 m/s
+# (at most 400 m/s) instead of the cruise's 280: an opponent that turned cold at 300 m/s,
+# out of missiles, could never be caught, and 48 of the 53 draws against the expert were
+# such chases (session 10, seeds 600-649, confirmed on 700-749; scripts/pursuit_sweep.sh).
+pursuit_margin_mps: 60

@@ -133,7 +133,10 @@ class TacticsNode(Node):
         self.get_logger().info(
             f"deciding for {self.get_namespace()} with {source}; every {period_s} s, "
             f"hysteresis {hysteresis}, soft evidence {soft}; area radius {area_radius} m, "
-            f"disengage when empty {disengage or self.tactician.doctrine is not None}; "
+            # What it flies with: the parameter, else the network's metadata (or a doctrine).
+            f"disengage when empty "
+            f"{self.tactician.disengage_when_empty or self.tactician.doctrine is not None}; "
+            f"keep-in {self.tactician.keep_in_area}; "
             f"maneuvers {json.dumps(to_dict(self.tactician.config))}")
 
     def _declare(self, name: str, default: str | bool | float, description: str,

@@ -412,6 +412,23 @@ def load_base_scenario(scenario: str | None) -> Scenario:
     return load_scenario(scenario)
 
 
+def teacher_inputs(start: str, seats: Sequence[str], fit_dataset: str | None,
+                   actor_model: str | None, scenario: str | None
+                   ) -> tuple[str, Scenario, dict[str, Any]]:
+    """What the lookahead and policy teachers check and load first: the seats, a
+    ``--fit-dataset`` folder, the actor (default: the shipped one), the base scenario and the
+    maneuver parameters the ``--start`` network is flown with (its metadata)."""
+    check_seats(start, seats)
+    if fit_dataset is not None and not os.path.isfile(os.path.join(fit_dataset, "dataset.json")):
+        raise ConfigError(f"--fit-dataset: no dataset.json in {fit_dataset}")
+    base = load_base_scenario(scenario)
+    try:
+        flies = dict(_tables(str(start)).metadata.get("maneuvers") or {})
+    except ValueError as exc:
+        raise ConfigError(f"--start: {exc}") from exc
+    return actor_model or default_actor_path(), base, flies
+
+
 def row_key(row: Mapping[str, str]) -> str:
     """The teacher key of a dataset row written by :func:`write_dataset` (it has
     ``inside_r_ne``)."""

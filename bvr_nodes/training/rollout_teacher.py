@@ -41,7 +41,6 @@ import argparse
 import dataclasses
 import json
 import math
-import os
 import sys
 import time
 from collections import defaultdict
@@ -51,9 +50,8 @@ from typing import Any
 
 import numpy as np
 
-from bvr_nodes.core.common.config import ConfigError
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
-from bvr_nodes.models import default_actor_path, model_path
+from bvr_nodes.models import model_path
 from bvr_nodes.training import improve_tactics as it
 
 TRAIN_OPPONENTS: tuple[str, ...] = ("expert", "aggressive")
@@ -152,15 +150,8 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
                      ("--min-points", min_points, 2, 100_000), ("--z", z, 0.0, 10.0),
                      ("--holdout-rounds", holdout_rounds, 2, 100_000),
                      ("--workers", workers, 1, 256)))
-    it.check_seats(start, (*opponents, *holdout))
-    if fit_dataset is not None and not os.path.isfile(os.path.join(fit_dataset, "dataset.json")):
-        raise ConfigError(f"--fit-dataset: no dataset.json in {fit_dataset}")
-    actor_model = actor_model or default_actor_path()
-    base_scenario = it.load_base_scenario(scenario)
-    try:
-        flies = dict(it._tables(str(start)).metadata.get("maneuvers") or {})
-    except ValueError as exc:
-        raise ConfigError(f"--start: {exc}") from exc
+    actor_model, base_scenario, flies = it.teacher_inputs(
+        start, (*opponents, *holdout), fit_dataset, actor_model, scenario)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

@@ -684,6 +684,19 @@ def add_round_arguments(p: argparse.ArgumentParser, seed: int, out: str) -> None
     p.add_argument("--no-progress", action="store_true")
 
 
+def add_teacher_arguments(p: argparse.ArgumentParser, opponents: Sequence[str],
+                          own_rounds: str) -> None:
+    """``--opponents``, ``--holdout`` and ``--fit-dataset`` of the lookahead and policy
+    teachers (``own_rounds``: what they fit on without ``--fit-dataset``)."""
+    p.add_argument("--opponents", default=",".join(opponents),
+                   help=f"training opponents (of {','.join(OPPONENTS)})")
+    p.add_argument("--holdout", default=",".join(HOLDOUT_OPPONENTS),
+                   help="opponents of the test split's rounds")
+    p.add_argument("--fit-dataset", default=None, metavar="DIR",
+                   help="fit the network on this bvr-improve-tactics dataset, relabelled by "
+                   f"the teacher (default: {own_rounds})")
+
+
 def run_command(prog: str, run: Callable[[], dict[str, Any]]) -> dict[str, Any] | None:
     """``run()``'s summary, or ``None`` after a one-line error on stderr (bad input, no Ray)."""
     try:

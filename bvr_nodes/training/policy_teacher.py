@@ -339,15 +339,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="the same on the confirmation rounds")
     p.add_argument("--confirm-tries", type=int, default=2,
                    help="candidates per iteration flown on the confirmation rounds")
-    p.add_argument("--opponents", default=",".join(TRAIN_OPPONENTS),
-                   help=f"training opponents (of {','.join(it.OPPONENTS)})")
-    p.add_argument("--holdout", default=",".join(it.HOLDOUT_OPPONENTS),
-                   help="opponents of the test split's rounds")
+    it.add_teacher_arguments(p, TRAIN_OPPONENTS, "the final rounds")
     p.add_argument("--holdout-rounds", type=int, default=50, help="per held-out opponent")
     p.add_argument("--holdout-seed", type=int, default=900)
-    p.add_argument("--fit-dataset", default=None, metavar="DIR",
-                   help="fit the network on this bvr-improve-tactics dataset, relabelled by "
-                   "the teacher (default: the final rounds)")
     it.add_round_arguments(p, seed=600, out="runs/policy_teacher")
     return p.parse_args(argv)
 

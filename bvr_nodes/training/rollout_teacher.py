@@ -221,14 +221,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="points a (key, maneuver) needs before it can change the teacher")
     p.add_argument("--z", type=float, default=2.0,
                    help="standard errors by which the mean advantage must exceed 0")
-    p.add_argument("--opponents", default=",".join(TRAIN_OPPONENTS),
-                   help=f"training opponents, cycled (of {','.join(it.OPPONENTS)})")
-    p.add_argument("--holdout", default=",".join(it.HOLDOUT_OPPONENTS),
-                   help="opponents of the test split's rounds")
+    it.add_teacher_arguments(p, TRAIN_OPPONENTS, "the rollout's own base rounds")
     p.add_argument("--holdout-rounds", type=int, default=50)
-    p.add_argument("--fit-dataset", default=None, metavar="DIR",
-                   help="fit the network on this bvr-improve-tactics dataset, relabelled by "
-                   "the teacher (default: the rollout's own base rounds)")
     it.add_round_arguments(p, seed=20_000, out="runs/rollout_teacher")
     return p.parse_args(argv)
 

@@ -7,6 +7,10 @@
 #   confirmation: the chosen margin on seeds 700-749
 # Criterion (session 7's, fixed before stage 2): the largest min(W - L) over the two opponents,
 # then the largest mean. Every candidate keeps the shipped fire_zone, weave and memory.
+# The tables in docs/experiment2_session10/pursuit_sweep/ were flown with session 8's network
+# tables, before the refit that shipped the margin; a rerun flies the shipped tables, which
+# differ in 56 rarely visited configurations (on seeds 700-749 the refit scores 98/2/0 against
+# aggressive where the old tables scored 95/3/2; s8 at seeds 600-624 is the same 28/21/1).
 # Usage: scripts/pursuit_sweep.sh [out dir, default runs/pursuit_sweep] [margin to confirm, 60]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -48,6 +48,17 @@ def test_the_teacher_is_written_for_both_values_of_the_rne_flag():
     assert it.teacher_label(full, f"{NEAR}|1") == "climbing_expansion"
 
 
+def test_the_network_check_keeps_self_on_the_start_network():
+    scenario = load_scenario(share_path("config", "scenario_default.yaml"))
+    jobs = pt.round_jobs(0, 2, 600, ("expert", "self"), "start.bif", scenario, 60.0, "a.pt")
+    checked = pt.fitted_jobs(jobs, "fitted.bif", "start.bif")
+    assert {j.network for j in checked} == {"fitted.bif"}
+    assert {j.opponent: j.opponent_network for j in checked} == {"expert": None,
+                                                                "self": "start.bif"}
+    assert [dataclasses.replace(j, network="start.bif", opponent_network=None)
+            for j in checked] == jobs
+
+
 def test_an_override_decides_its_key_and_leaves_a_round_that_never_met_it_alone():
     scenario = load_scenario(share_path("config", "scenario_default.yaml"))
     job = it.RoundJob(0, 7, "red", "expert", model_path("tactics.bif"), 0.0, 10.0, scenario,

@@ -210,6 +210,7 @@ class RoundJob:
     | keep_in_area | the learner (and ``self``) bend headings away from the area's boundary, as the shipped AI flies (:class:`~bvr_nodes.core.tactics.tactics.Tactician`) |
     | branch | ``(time_s, maneuver)``: from that sim time the learner flies that maneuver for ``hold_s``, then its network again (the rollout teacher's branches; ``None``: no branch) |
     | overrides | ``((parent key, maneuver), ...)``: the learner decides these keys so (:class:`ExploringTactician`; the policy teacher's candidates) |
+    | opponent_network | the network ``self`` flies (``None``: the learner's; the policy teacher's check of its fitted network keeps ``self`` on the start network) |
     """
 
     index: int
@@ -225,6 +226,7 @@ class RoundJob:
     keep_in_area: bool = True
     branch: tuple[float, str] | None = None
     overrides: tuple[tuple[str, str], ...] = ()
+    opponent_network: str | None = None
 
 
 @functools.cache
@@ -248,7 +250,8 @@ def play(job: RoundJob) -> dict[str, Any]:
                                  disengage_when_empty=True, keep_in_area=job.keep_in_area,
                                  branch=job.branch, overrides=dict(job.overrides))
     if job.opponent == "self":
-        other = Tactician("bayes", _tables(job.network), doctrine_config=area,
+        other = Tactician("bayes", _tables(job.opponent_network or job.network),
+                          doctrine_config=area,
                           disengage_when_empty=True, keep_in_area=job.keep_in_area)
     else:
         other = Tactician(job.opponent, doctrine_config=area, disengage_when_empty=True)
@@ -536,6 +539,8 @@ def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], workers: int, ray: str
                     + ([] if not j.keep_in_area else ["keep_in"])
                     + ([] if j.branch is None else ["branch", *j.branch])
                     + ([] if not j.overrides else ["overrides", *map(list, j.overrides)])
+                    + ([] if j.opponent_network is None
+                       else ["opponent", digest(_npz(j.opponent_network))])
                     for j in jobs],
            # The scenario's content, not its path: a field added or a default changed (session
            # 6: full fuel) changes every round, and a cache keyed on the path reused stale ones.

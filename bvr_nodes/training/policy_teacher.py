@@ -24,8 +24,11 @@ that met it are flown again, and the comparison is exact pairwise.
 | 7 | fly the fitted network, without overrides, on the selection and confirmation rounds: its record against the teacher policy's says whether the network learnt its teacher |
 
 Because T is keyed on what the network sees, the network can represent the teacher exactly.
-The opponents are the training ones only (``expert``, ``aggressive``); the held-out doctrines
-meet the result in ``bvr-tournament``.
+The opponents are training ones only (default ``expert``, ``aggressive``); the held-out
+doctrines meet the result in ``bvr-tournament``. ``--opponents`` may add ``self``: the ``--start``
+network without the teacher's overrides, so against it a kept change is one that beats the policy
+the search started from (the expert and the aggressive doctrine leave little to win: the start
+policy beats them in most rounds, and most of the rest are chases no decision changes).
 
 Outputs (``--out DIR``): ``teacher.json`` (the ``bvr-improve-tactics`` format, both values of
 the R_ne flag per override, so ``bvr-train-tactics --teacher`` reads it), ``report.json`` (per
@@ -174,6 +177,14 @@ def with_teacher(jobs: Sequence[it.RoundJob], teacher: Mapping[str, str]) -> lis
     return [dataclasses.replace(j, overrides=ov) for j in jobs]
 
 
+def fitted_jobs(jobs: Sequence[it.RoundJob], network: str, start: str) -> list[it.RoundJob]:
+    """``jobs`` with the learner on the fitted ``network``; ``self`` stays on the ``start``
+    network, so the check flies the teacher's rounds against the same opponents."""
+    return [dataclasses.replace(j, network=network,
+                                opponent_network=start if j.opponent == "self" else None)
+            for j in jobs]
+
+
 def candidates_of(base: Sequence[Mapping[str, Any]], teacher: Mapping[str, str],
                   tried: set[str], keys: int) -> list[tuple[str, float]]:
     """(parent key, seconds in unwon rounds) of the ``keys`` keys to try (module table, step 2)."""
@@ -307,9 +318,8 @@ def search(out: str | Path, start: str, games: int = 50, seed: int = 600,
     train(out / "dataset" if fit_dataset is None else fit_dataset, out / "network",
           command=command, teacher=None if fit_dataset is None else full)
     net = str(out / "network.bif")
-    check_sel = fly("network_selection", [dataclasses.replace(j, network=net) for j in sel_jobs])
-    check_conf = fly("network_confirmation",
-                     [dataclasses.replace(j, network=net) for j in conf_jobs])
+    check_sel = fly("network_selection", fitted_jobs(sel_jobs, net, str(start)))
+    check_conf = fly("network_confirmation", fitted_jobs(conf_jobs, net, str(start)))
     same = sum(a["verdict"] == b["verdict"] for a, b in zip([*check_sel, *check_conf],
                                                             [*sel, *conf]))
     summary["network_check"] = {"selection": record_of(check_sel),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -191,10 +192,27 @@ def test_train_tactics_records_how_the_network_flies(tmp_path, capsys):
         writer.writeheader()
         writer.writerows(rows)
     (plain / "dataset.json").write_text((out / "dataset" / "dataset.json").read_text())
-    tfile.write_text(json.dumps({"format": it.TEACHER_FORMAT, "overrides": {}}))
+    # Without the R_ne flag a teacher that decides a key by it cannot relabel the rows ...
+    original = [r for r in rows if r["split"] == "train"]
+    one = Counter(it.row_key(r) for r in original).most_common(1)[0][0]
+    tfile.write_text(json.dumps({"format": it.TEACHER_FORMAT,
+                                 "overrides": {one: table[one]}}))
+    capsys.readouterr()
     assert train_tactics.main(["--dataset", str(plain), "--out", str(tmp_path / "g"),
                                "--teacher", str(tfile)]) == 2
-    assert "inside_r_ne" in capsys.readouterr().err
+    assert "inside_r_ne" in capsys.readouterr().err and not (tmp_path / "g.json").exists()
+    # ... one keyed on what the network sees (bvr-policy-teacher's) relabels its rows only.
+    parent = it.parent_key(one)
+    tfile.write_text(json.dumps({"format": it.TEACHER_FORMAT, "overrides": {
+        f"{parent}|0": table[one], f"{parent}|1": table[one]}}))
+    assert train_tactics.main(["--dataset", str(plain), "--out", str(tmp_path / "g"),
+                               "--teacher", str(tfile)]) == 0
+    plain_fit = json.loads((tmp_path / "g.json").read_text())["evaluation"]["train_full"]
+    moved = sum(it.parent_key(it.row_key(r)) == parent and r["expert_maneuver"] != table[one]
+                for r in original)
+    assert moved > 0
+    assert plain_fit["support"][table[one]] == moved + sum(r["expert_maneuver"] == table[one]
+                                                           for r in original)
 
 
 def test_round_cache_is_keyed_on_the_scenario_content(tmp_path, monkeypatch):

@@ -346,6 +346,19 @@ def teacher_label(teacher: Mapping[str, str], key: str) -> str:
     return teacher.get(key, expert_label(key))
 
 
+def parent_overrides(teacher: Mapping[str, str]) -> dict[str, str] | None:
+    """The overrides by parent key (the nine states the network sees), or ``None`` where a
+    key's maneuver depends on the R_ne flag (both flag values must be overridden alike)."""
+    out: dict[str, str] = {}
+    for key in teacher:
+        parent = parent_key(key)
+        both = {teacher_label(teacher, f"{parent}|{e}") for e in "01"}
+        if len(both) != 1:
+            return None
+        out[parent] = both.pop()
+    return out
+
+
 TEACHER_FORMAT = "bvr_nodes.tactic_teacher"
 
 

@@ -192,14 +192,30 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
     except (OSError, ValueError) as exc:
         raise ConfigError(f"--dataset: {exc}") from exc
     if teacher is not None:
-        from bvr_nodes.training.improve_tactics import row_key, teacher_label
+        from bvr_nodes.training.improve_tactics import (
+            parent_key,
+            parent_overrides,
+            row_key,
+            teacher_label,
+        )
 
-        if rows and "inside_r_ne" not in rows[0]:
-            raise ConfigError(f"--teacher: {dataset_dir} has no inside_r_ne column, so its rows' "
-                              "teacher keys are unknown (bvr-improve-tactics writes it, "
-                              "bvr-make-dataset does not)")
-        for r in rows:
-            r["expert_maneuver"] = teacher_label(teacher, row_key(r))
+        if not rows or "inside_r_ne" in rows[0]:
+            for r in rows:
+                r["expert_maneuver"] = teacher_label(teacher, row_key(r))
+        else:
+            # A bvr-make-dataset dataset (expert labels, no R_ne flag): a teacher keyed on what
+            # the network sees (both flag values alike, as bvr-policy-teacher writes) relabels
+            # the rows of its keys; the other rows keep their labels.
+            by_parent = parent_overrides(teacher)
+            if by_parent is None:
+                raise ConfigError(f"--teacher: {dataset_dir} has no inside_r_ne column, and the "
+                                  "teacher decides some key differently inside and outside R_ne, "
+                                  "so its rows' labels are unknown (bvr-improve-tactics writes "
+                                  "the column, bvr-make-dataset does not)")
+            for r in rows:
+                key = parent_key(row_key({**r, "inside_r_ne": "0"}))
+                if key in by_parent:
+                    r["expert_maneuver"] = by_parent[key]
     train_rows = [r for r in rows if r["split"] == "train"]
     test_rows = [r for r in rows if r["split"] == "test"]
     if not train_rows or not test_rows:

@@ -1,0 +1,72 @@
+"""Paired check of policy-teacher candidates on a round set of your choice (session 11).
+
+``bvr-policy-teacher`` keeps a candidate only if it passes its selection threshold; this
+flies named candidates (``KEY=MANEUVER``: the current policy with that parent key decided by
+that maneuver) on any geometry seeds, with the run's settings (start network, opponents,
+actor, time limit), and prints each one's paired W − L difference per round, overall and per
+opponent. The base rounds and every candidate's rounds are cached under ``--out``, as the
+teacher caches its own.
+
+    .venv/bin/python scripts/policy_candidates.py runs/policy_teacher_self --seed 700 \\
+        'Z|Z|Z|L|N|Y|N|Y|N=directional_attack' 'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver'
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from bvr_nodes.training import improve_tactics as it
+from bvr_nodes.training import policy_teacher as pt
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("run", help="a bvr-policy-teacher --out folder (its summary.json)")
+    p.add_argument("candidates", nargs="+", metavar="KEY=MANEUVER")
+    p.add_argument("--seed", type=int, required=True, help="first geometry seed of the set")
+    p.add_argument("--games", type=int, default=None, help="default: the run's --games")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--out", default=None, help="cache folder (default: RUN/candidates)")
+    a = p.parse_args()
+    settings = json.loads((Path(a.run) / "summary.json").read_text())["settings"]
+    games = a.games or settings["games"]
+    opponents = settings["opponents"]
+    actor, base_scenario, _flies = it.teacher_inputs(
+        settings["start"], opponents, None, settings["actor_model"],
+        None if "package default" in settings["scenario"] else settings["scenario"])
+    out = Path(a.out or Path(a.run) / "candidates")
+    fly = pt.Search(out, a.workers, None, True).fly
+    # The run's own selection / confirmation rounds are read back from its cache.
+    own = {settings["seed"]: ("selection_0", 0),
+           settings["confirm_seed"]: ("confirmation_0", 2 * settings["games"] * len(opponents))}
+    name, first = own[a.seed] if a.seed in own and games == settings["games"] else (
+        f"base_{a.seed}_{games}", 0)
+    jobs = pt.round_jobs(first, games, a.seed, opponents, settings["start"], base_scenario,
+                         settings["max_time_s"], actor)
+    base = (pt.Search(Path(a.run), a.workers, None, True).fly if first or name.startswith("sel")
+            else fly)(name, jobs)
+    print(f"base, seeds {a.seed}-{a.seed + games - 1}: {pt.record_of(base)}")
+    for cand in a.candidates:
+        key, _, maneuver = cand.rpartition("=")
+        idx = [j for j, r in enumerate(base) if pt.met(r, key)]
+        safe = cand.replace("|", "").replace("=", "_")
+        flown = fly(f"{safe}_{a.seed}_{games}", pt.with_teacher([jobs[j] for j in idx],
+                                                               {key: maneuver}))
+        changed = dict(zip(idx, flown))
+        d = pt.paired(base, changed)
+        per = []
+        for opp in opponents:
+            diff = np.array([pt.score(changed[j]) - pt.score(r) if j in changed else 0.0
+                             for j, r in enumerate(base) if r["opponent"] == opp])
+            per.append(f"{opp} {diff.mean():+.3f} ± {diff.std(ddof=1) / np.sqrt(len(diff)):.3f}")
+        print(f"{cand}: Δ {d.delta:+.3f} ± {d.se:.3f} (z {d.z:.2f}; {d.flown} rounds flown "
+              f"again of {len(base)}); " + "; ".join(per), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -9,6 +9,8 @@ teacher caches its own.
 
     .venv/bin/python scripts/policy_candidates.py runs/policy_teacher_self --seed 700 \\
         'Z|Z|Z|L|N|Y|N|Y|N=directional_attack' 'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver'
+    .venv/bin/python scripts/policy_candidates.py runs/policy_teacher_self --seed 800 \
+        'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver' --network runs/s11/net/tactics.bif
 """
 
 from __future__ import annotations
@@ -26,15 +28,21 @@ from bvr_nodes.training import policy_teacher as pt
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("run", help="a bvr-policy-teacher --out folder (its summary.json)")
-    p.add_argument("candidates", nargs="+", metavar="KEY=MANEUVER")
+    p.add_argument("candidates", nargs="*", metavar="KEY=MANEUVER")
+    p.add_argument("--network", action="append", default=[],
+                   help="also fly this network without overrides (self stays on the run's "
+                   "start network): does a network fitted to a candidate fly it?")
     p.add_argument("--seed", type=int, required=True, help="first geometry seed of the set")
     p.add_argument("--games", type=int, default=None, help="default: the run's --games")
+    p.add_argument("--opponents", default=None,
+                   help="comma-separated (default: the run's), e.g. a held-out doctrine")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", default=None, help="cache folder (default: RUN/candidates)")
-    a = p.parse_args()
+    a = p.parse_intermixed_args()
     settings = json.loads((Path(a.run) / "summary.json").read_text())["settings"]
     games = a.games or settings["games"]
-    opponents = settings["opponents"]
+    opponents = a.opponents.split(",") if a.opponents else settings["opponents"]
+    tag = "" if opponents == settings["opponents"] else "_".join(opponents) + "_"
     actor, base_scenario, _flies = it.teacher_inputs(
         settings["start"], opponents, None, settings["actor_model"],
         None if "package default" in settings["scenario"] else settings["scenario"])
@@ -42,9 +50,11 @@ def main() -> int:
     fly = pt.Search(out, a.workers, None, True).fly
     # The run's own selection / confirmation rounds are read back from its cache.
     own = {settings["seed"]: ("selection_0", 0),
-           settings["confirm_seed"]: ("confirmation_0", 2 * settings["games"] * len(opponents))}
-    name, first = own[a.seed] if a.seed in own and games == settings["games"] else (
-        f"base_{a.seed}_{games}", 0)
+           settings["confirm_seed"]: ("confirmation_0",
+                                      2 * settings["games"] * len(settings["opponents"]))}
+    name, first = own[a.seed] if (a.seed in own and games == settings["games"]
+                                  and opponents == settings["opponents"]) else (
+        f"base_{tag}{a.seed}_{games}", 0)
     jobs = pt.round_jobs(first, games, a.seed, opponents, settings["start"], base_scenario,
                          settings["max_time_s"], actor)
     base = (pt.Search(Path(a.run), a.workers, None, True).fly if first or name.startswith("sel")
@@ -54,7 +64,7 @@ def main() -> int:
         key, _, maneuver = cand.rpartition("=")
         idx = [j for j, r in enumerate(base) if pt.met(r, key)]
         safe = cand.replace("|", "").replace("=", "_")
-        flown = fly(f"{safe}_{a.seed}_{games}", pt.with_teacher([jobs[j] for j in idx],
+        flown = fly(f"{safe}_{tag}{a.seed}_{games}", pt.with_teacher([jobs[j] for j in idx],
                                                                {key: maneuver}))
         changed = dict(zip(idx, flown))
         d = pt.paired(base, changed)
@@ -65,6 +75,13 @@ def main() -> int:
             per.append(f"{opp} {diff.mean():+.3f} ± {diff.std(ddof=1) / np.sqrt(len(diff)):.3f}")
         print(f"{cand}: Δ {d.delta:+.3f} ± {d.se:.3f} (z {d.z:.2f}; {d.flown} rounds flown "
               f"again of {len(base)}); " + "; ".join(per), flush=True)
+        print(f"  its record: {pt.record_of([changed.get(j, r) for j, r in enumerate(base)])}")
+    for net in a.network:
+        safe = Path(net).with_suffix("").as_posix().replace("/", "_")
+        flown = fly(f"net_{safe}_{tag}{a.seed}_{games}", pt.fitted_jobs(jobs, net, settings["start"]))
+        d = pt.paired(base, dict(enumerate(flown)))
+        print(f"{net}: {pt.record_of(flown)}; Δ {d.delta:+.3f} ± {d.se:.3f} against the base",
+              flush=True)
     return 0
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 from bvr_nodes.training import improve_tactics as it
 from bvr_nodes.training import policy_teacher as pt
 
@@ -39,7 +40,15 @@ def main() -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", default=None, help="cache folder (default: RUN/candidates)")
     a = p.parse_intermixed_args()
-    settings = json.loads((Path(a.run) / "summary.json").read_text())["settings"]
+    for cand in a.candidates:
+        key, _, maneuver = cand.rpartition("=")
+        if len(key.split("|")) != 9 or maneuver not in MANEUVER_NAMES:
+            p.error(f"candidate {cand!r}: expected the nine hard states joined by '|', '=', and "
+                    f"one of {', '.join(MANEUVER_NAMES)}")
+    try:
+        settings = json.loads((Path(a.run) / "summary.json").read_text())["settings"]
+    except (OSError, ValueError, KeyError) as exc:
+        p.error(f"{a.run}: not a finished bvr-policy-teacher run ({exc})")
     games = a.games or settings["games"]
     opponents = a.opponents.split(",") if a.opponents else settings["opponents"]
     tag = "" if opponents == settings["opponents"] else "_".join(opponents) + "_"

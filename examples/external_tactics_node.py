@@ -72,7 +72,10 @@ def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     node = ExternalTactics()
     try:
-        rclpy.spin(node)
+        # Short slices rather than rclpy.spin(): a SIGTERM that lands between spin's wait sets
+        # can go unseen by it, and the slices end within 0.5 s of the context shutting down.
+        while rclpy.ok(context=node.context):
+            rclpy.spin_once(node, timeout_sec=0.5)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass  # Ctrl-C or SIGTERM
     finally:

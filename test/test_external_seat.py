@@ -33,7 +33,13 @@ def test_an_external_tactics_node_flies_the_blue_seat(tmp_path: Path) -> None:
     finally:
         if tactics is not None:
             tactics.terminate()
-            _, tactics_err = tactics.communicate(timeout=20)
+            try:
+                _, tactics_err = tactics.communicate(timeout=20)
+            except subprocess.TimeoutExpired:
+                tactics.kill()
+                tactics.communicate()
+                raise AssertionError("the external tactics node did not exit within 20 s of "
+                                     "SIGTERM") from None
         if engage.poll() is None:
             engage.kill()
     assert engage.returncode == 0, stderr[-3000:]

@@ -214,7 +214,10 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = TeleopNode(keys)
-        rclpy.spin(node)
+        # Slices, not rclpy.spin(): a SIGTERM between spin's wait sets can go unseen by it
+        # (the external-seat example hung so once in CI); a slice ends within 0.5 s of shutdown.
+        while rclpy.ok(context=node.context):
+            rclpy.spin_once(node, timeout_sec=0.5)
     except (ValueError, ParameterException) as exc:
         print(f"teleop_node: bad parameter: {exc}", file=sys.stderr)
         return 2

@@ -9,7 +9,7 @@ teacher caches its own.
 
     .venv/bin/python scripts/policy_candidates.py runs/policy_teacher_self --seed 700 \\
         'Z|Z|Z|L|N|Y|N|Y|N=directional_attack' 'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver'
-    .venv/bin/python scripts/policy_candidates.py runs/policy_teacher_self --seed 800 \
+    .venv/bin/python scripts/policy_candidates.py runs/policy_teacher_self --seed 800 \\
         'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver' --network runs/s11/net/tactics.bif
 """
 
@@ -18,8 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-
-import numpy as np
 
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 from bvr_nodes.training import improve_tactics as it
@@ -66,8 +64,8 @@ def main() -> int:
         f"base_{tag}{a.seed}_{games}", 0)
     jobs = pt.round_jobs(first, games, a.seed, opponents, settings["start"], base_scenario,
                          settings["max_time_s"], actor)
-    base = (pt.Search(Path(a.run), a.workers, None, True).fly if first or name.startswith("sel")
-            else fly)(name, jobs)
+    cache = Path(a.run) if name in ("selection_0", "confirmation_0") else out
+    base = pt.Search(cache, a.workers, None, True).fly(name, jobs)
     print(f"base, seeds {a.seed}-{a.seed + games - 1}: {pt.record_of(base)}")
     for cand in a.candidates:
         key, _, maneuver = cand.rpartition("=")
@@ -79,9 +77,10 @@ def main() -> int:
         d = pt.paired(base, changed)
         per = []
         for opp in opponents:
-            diff = np.array([pt.score(changed[j]) - pt.score(r) if j in changed else 0.0
-                             for j, r in enumerate(base) if r["opponent"] == opp])
-            per.append(f"{opp} {diff.mean():+.3f} ± {diff.std(ddof=1) / np.sqrt(len(diff)):.3f}")
+            idx_opp = [j for j, r in enumerate(base) if r["opponent"] == opp]
+            po = pt.paired([base[j] for j in idx_opp],
+                           {n: changed[j] for n, j in enumerate(idx_opp) if j in changed})
+            per.append(f"{opp} {po.delta:+.3f} ± {po.se:.3f}")
         print(f"{cand}: Δ {d.delta:+.3f} ± {d.se:.3f} (z {d.z:.2f}; {d.flown} rounds flown "
               f"again of {len(base)}); " + "; ".join(per), flush=True)
         print(f"  its record: {pt.record_of([changed.get(j, r) for j, r in enumerate(base)])}")

@@ -34,7 +34,8 @@ def main() -> int:
     p.add_argument("--seed", type=int, required=True, help="first geometry seed of the set")
     p.add_argument("--games", type=int, default=None, help="default: the run's --games")
     p.add_argument("--opponents", default=None,
-                   help="comma-separated (default: the run's), e.g. a held-out doctrine")
+                   help="comma-separated (default: the run's), e.g. a held-out doctrine or a "
+                   "past network's file")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", default=None, help="cache folder (default: RUN/candidates)")
     a = p.parse_intermixed_args()
@@ -49,10 +50,16 @@ def main() -> int:
         p.error(f"{a.run}: not a finished bvr-policy-teacher run ({exc})")
     games = a.games or settings["games"]
     opponents = a.opponents.split(",") if a.opponents else settings["opponents"]
-    tag = "" if opponents == settings["opponents"] else "_".join(opponents) + "_"
-    actor, base_scenario, _flies = it.teacher_inputs(
-        settings["start"], opponents, None, settings["actor_model"],
-        None if "package default" in settings["scenario"] else settings["scenario"])
+    # A network seat is a path: its cache names use the path with '/' as '_'.
+    tag = "" if opponents == settings["opponents"] else "_".join(
+        Path(o).with_suffix("").as_posix().replace("/", "_") if it.is_network_seat(o) else o
+        for o in opponents) + "_"
+    try:
+        actor, base_scenario, _flies = it.teacher_inputs(
+            settings["start"], opponents, None, settings["actor_model"],
+            None if "package default" in settings["scenario"] else settings["scenario"])
+    except it.ConfigError as exc:
+        p.error(str(exc))
     out = Path(a.out or Path(a.run) / "candidates")
     fly = pt.Search(out, a.workers, None, True).fly
     # The run's own selection / confirmation rounds are read back from its cache.
@@ -75,12 +82,8 @@ def main() -> int:
                                                                {key: maneuver}))
         changed = dict(zip(idx, flown))
         d = pt.paired(base, changed)
-        per = []
-        for opp in opponents:
-            idx_opp = [j for j, r in enumerate(base) if r["opponent"] == opp]
-            po = pt.paired([base[j] for j in idx_opp],
-                           {n: changed[j] for n, j in enumerate(idx_opp) if j in changed})
-            per.append(f"{opp} {po.delta:+.3f} ± {po.se:.3f}")
+        per = [f"{opp} {po.delta:+.3f} ± {po.se:.3f}"
+               for opp, po in pt.paired_by_opponent(base, changed).items()]
         print(f"{cand}: Δ {d.delta:+.3f} ± {d.se:.3f} (z {d.z:.2f}; {d.flown} rounds flown "
               f"again of {len(base)}); " + "; ".join(per), flush=True)
         print(f"  its record: {pt.record_of([changed.get(j, r) for j, r in enumerate(base)])}")

@@ -30,6 +30,19 @@ def test_the_paired_difference_counts_every_round_of_the_set():
     assert pt.paired(base, {}).delta == 0.0
 
 
+def test_per_opponent_differences_and_the_worst_served_opponent():
+    base = [{**_r("draw"), "opponent": "expert"}, {**_r("loss"), "opponent": "expert"},
+            {**_r("win"), "opponent": "self"}, {**_r("draw"), "opponent": "self"}]
+    changed = {1: _r("win"), 2: _r("loss")}
+    per = pt.paired_by_opponent(base, changed)
+    assert list(per) == ["expert", "self"]
+    assert per["expert"].delta == pytest.approx(1.0) and per["expert"].flown == 1
+    assert per["self"].delta == pytest.approx(-1.0)
+    assert pt.paired(base, changed).delta == pytest.approx(0.0)  # pooled, it hides the loss
+    assert pt.worst_z_of(per) == pytest.approx(-1.0)  # (−1) / (SE 1)
+    assert pt.worst_z_of(pt.paired_by_opponent(base, {})) == 0.0
+
+
 def test_candidates_are_the_keys_of_most_time_in_rounds_not_won():
     s = [(f"{NEAR}|0", "s_maneuver", 1.0, False, {})] * 5
     s += [("||||N|N|N|Y|N|0", "s_maneuver", 1.0, False, {})] * 3
@@ -78,6 +91,27 @@ def test_an_override_decides_its_key_and_leaves_a_round_that_never_met_it_alone(
     same = it.play(dataclasses.replace(job, overrides=((unmet, "tail_escape"),)))
     assert [s[:3] for s in same["samples"]] == [s[:3] for s in base["samples"]]
     assert same["verdict"] == base["verdict"]
+
+
+def test_a_past_network_is_a_seat_flown_as_its_metadata_says(tmp_path):
+    """A league opponent: the opponent names a fitted network file; a network that does not
+    load is a one-line error naming it."""
+    scenario = load_scenario(share_path("config", "scenario_default.yaml"))
+    league = model_path("tactics.bif")
+    assert it.is_network_seat(league) and not it.is_network_seat("self")
+    it.check_seats(league, [league, "expert"])
+    job = it.RoundJob(0, 7, "red", league, league, 0.0, 10.0, scenario, 40.0,
+                      default_actor_path())
+    as_self = it.play(dataclasses.replace(job, opponent="self"))
+    # The shipped network's metadata says it flies with the disengage and the keep-in, as
+    # ``self`` is flown: the same round, step for step.
+    assert it.play(job)["samples"] == as_self["samples"]
+    bad = tmp_path / "broken.bif"
+    bad.write_text("not a network")
+    with pytest.raises(it.ConfigError, match="broken"):
+        it.check_seats(league, [str(bad)])
+    with pytest.raises(it.ConfigError, match="nobody"):
+        it.check_seats(league, ["nobody"])
 
 
 def test_one_short_run_end_to_end(tmp_path, capsys):

@@ -18,7 +18,7 @@ that met it are flown again, and the comparison is exact pairwise.
 | 1 | fly the **selection** rounds (``--games`` geometries from ``--seed`` per training opponent, each in both colours) and the **confirmation** rounds (the same from ``--confirm-seed``) with π_i |
 | 2 | candidate keys: the ``--keys`` parent keys (the nine hard states the network sees) where the learner spent the most time in selection rounds it did not win, not tried before |
 | 3 | per candidate key k and each maneuver m it does not fly: π_i with k → m, flown on the selection rounds that met k; Δ = mean over *all* selection rounds of (score' − score), score = +1 won / 0 draw / −1 lost, and its paired standard error. Flown on the first half of the geometries first; only a candidate with Δ > 0 there is flown on the second half |
-| 4 | the best Δ above ``--z`` standard errors is flown on the confirmation rounds that met k; it is kept if its Δ there exceeds ``--z-confirm`` standard errors (else the next best, up to ``--confirm-tries``) |
+| 4 | the best Δ above ``--z`` standard errors (and, with ``--worst-z``, not worse against any opponent) is flown on the confirmation rounds that met k; it is kept if its Δ there exceeds ``--z-confirm`` standard errors (and passes ``--worst-z`` there too; else the next best, up to ``--confirm-tries``) |
 | 5 | kept: T_i+1 = T_i + (k → m), π_i+1 = π_i with it, and the rounds that met k are replaced by the candidate's; else π_i+1 = π_i. Repeat from 2 (the next keys by time) for ``--iterations`` |
 | 6 | relabel every sample of the final rounds (and ``--fit-dataset``'s, if given) with T and fit the paper's network (``bvr-train-tactics``' fit; test split: rounds of the final policy against the ``--holdout`` opponents) |
 | 7 | fly the fitted network, without overrides, on the selection and confirmation rounds: its record against the teacher policy's says whether the network learnt its teacher |
@@ -28,7 +28,14 @@ The opponents are training ones only (default ``expert``, ``aggressive``); the h
 doctrines meet the result in ``bvr-tournament``. ``--opponents`` may add ``self``: the ``--start``
 network without the teacher's overrides, so against it a kept change is one that beats the policy
 the search started from (the expert and the aggressive doctrine leave little to win: the start
-policy beats them in most rounds, and most of the rest are chases no decision changes).
+policy beats them in most rounds, and most of the rest are chases no decision changes). An
+opponent may also be a fitted network's file (``.bif`` / ``.xmlbif`` / ``.npz``): a past
+policy flown as its metadata says (maneuvers, disengage, keep-in), so a league of earlier
+teachers' networks (``docs/teacher_session{5,6,8}/network/``) widens what a change is tested
+against. ``--worst-z`` also requires a candidate not to be worse against any one opponent
+(Δ ≥ that many standard errors per opponent, on selection and confirmation): a pooled gain
+can hide a loss against the opponent it does not suit (session 11: a best response to the
+training seats that lost to a held-out doctrine).
 
 Outputs (``--out DIR``): ``teacher.json`` (the ``bvr-improve-tactics`` format, both values of
 the R_ne flag per override, so ``bvr-train-tactics --teacher`` reads it), ``report.json`` (per
@@ -120,6 +127,23 @@ def paired(base: Sequence[Mapping[str, Any]], changed: Mapping[int, Mapping[str,
     return Paired(float(d.mean()), se, len(changed))
 
 
+def paired_by_opponent(base: Sequence[Mapping[str, Any]],
+                       changed: Mapping[int, Mapping[str, Any]]) -> dict[str, Paired]:
+    """:func:`paired` per opponent of ``base`` (each over that opponent's rounds only)."""
+    out = {}
+    for opp in dict.fromkeys(r["opponent"] for r in base):
+        idx = [j for j, r in enumerate(base) if r["opponent"] == opp]
+        out[opp] = paired([base[j] for j in idx],
+                          {n: changed[j] for n, j in enumerate(idx) if j in changed})
+    return out
+
+
+def worst_z_of(by_opponent: Mapping[str, Paired]) -> float:
+    """The smallest Δ / SE over the opponents (an opponent whose rounds never changed counts
+    0): how much worse off the candidate leaves its worst-served opponent."""
+    return min((p.delta / p.se if p.se > 0 else 0.0) for p in by_opponent.values())
+
+
 def label(teacher: Mapping[str, str], key: str) -> str:
     """The maneuver of parent ``key`` under ``teacher`` (else the expert's)."""
     return teacher.get(key) or it.expert_label(key + "|0")
@@ -196,7 +220,7 @@ def candidates_of(base: Sequence[Mapping[str, Any]], teacher: Mapping[str, str],
 
 def search(out: str | Path, start: str, games: int = 50, seed: int = 600,
            confirm_seed: int = 700, keys: int = 3, iterations: int = 3, z: float = 2.0,
-           z_confirm: float = 1.0, confirm_tries: int = 2,
+           z_confirm: float = 1.0, confirm_tries: int = 2, worst_z: float | None = None,
            opponents: Sequence[str] = TRAIN_OPPONENTS,
            holdout: Sequence[str] = it.HOLDOUT_OPPONENTS, holdout_rounds: int = 50,
            holdout_seed: int = 900, workers: int = 2, ray: str | None = None,
@@ -211,6 +235,7 @@ def search(out: str | Path, start: str, games: int = 50, seed: int = 600,
                      ("--iterations", iterations, 1, 1000), ("--z", z, 0.0, 10.0),
                      ("--z-confirm", z_confirm, -10.0, 10.0),
                      ("--confirm-tries", confirm_tries, 1, 100),
+                     *((("--worst-z", worst_z, -10.0, 10.0),) if worst_z is not None else ()),
                      ("--holdout-rounds", holdout_rounds, 2, 100_000),
                      ("--workers", workers, 1, 256)))
     if seed == confirm_seed:
@@ -223,7 +248,7 @@ def search(out: str | Path, start: str, games: int = 50, seed: int = 600,
     t0 = time.perf_counter()
     settings = {"command": command, "start": str(start), "games": games, "seed": seed,
                 "confirm_seed": confirm_seed, "keys": keys, "iterations": iterations, "z": z,
-                "z_confirm": z_confirm, "confirm_tries": confirm_tries,
+                "z_confirm": z_confirm, "confirm_tries": confirm_tries, "worst_z": worst_z,
                 "opponents": list(opponents), "holdout": list(holdout),
                 "holdout_rounds": holdout_rounds, "holdout_seed": holdout_seed,
                 "max_time_s": max_time_s, "actor_model": actor_model, "maneuver_config": flies,
@@ -271,24 +296,34 @@ def search(out: str | Path, start: str, games: int = 50, seed: int = 600,
             changed = (changed_by[t] if full_set else
                        {n: changed_by[t][j] for n, j in enumerate(sorted(half))
                         if j in changed_by[t]})
-            stats.append((*t, paired(rounds, changed), changed_by[t], full_set))
-        passing = sorted((s for s in stats if s[4] and s[2].delta > 0 and s[2].delta > z * s[2].se),
-                         key=lambda s: -s[2].delta)
+            stats.append((*t, paired(rounds, changed), changed_by[t], full_set,
+                          paired_by_opponent(rounds, changed)))
+
+        def robust(by_opponent: Mapping[str, Paired]) -> bool:
+            return worst_z is None or worst_z_of(by_opponent) >= worst_z
+
+        passing = sorted((s for s in stats if s[4] and s[2].delta > 0 and s[2].delta > z * s[2].se
+                          and robust(s[5])), key=lambda s: -s[2].delta)
         entry: dict[str, Any] = {
             "iteration": i, "candidate_keys": [{"key": k, "unwon_s": s} for k, s in cands],
             "candidates": [{"key": k, "from": label(teacher, k), "to": m,
                             "rounds": "all" if full_set else "first half",
-                            **dataclasses.asdict(p)} for k, m, p, _c, full_set in stats],
+                            **dataclasses.asdict(p),
+                            "by_opponent": {o: dataclasses.asdict(q) for o, q in per.items()}}
+                           for k, m, p, _c, full_set, per in stats],
             "confirmations": [], "kept": None}
-        for k, m, p, changed, _full in passing[:confirm_tries]:
+        for k, m, p, changed, _full, _per in passing[:confirm_tries]:
             idx = [j for j, r in enumerate(conf) if met(r, k)]
             c_rounds = fly(f"confirm_{i}_{len(entry['confirmations'])}",
                            with_teacher([conf_jobs[j] for j in idx], {**teacher, k: m}))
             c_changed = dict(zip(idx, c_rounds))
-            cp = paired(conf, c_changed)
-            ok = cp.delta > z_confirm * cp.se
-            entry["confirmations"].append({"key": k, "to": m, "selection": dataclasses.asdict(p),
-                                           "confirmation": dataclasses.asdict(cp), "kept": ok})
+            cp, c_per = paired(conf, c_changed), paired_by_opponent(conf, c_changed)
+            ok = cp.delta > z_confirm * cp.se and robust(c_per)
+            entry["confirmations"].append({
+                "key": k, "to": m, "selection": dataclasses.asdict(p),
+                "confirmation": dataclasses.asdict(cp),
+                "confirmation_by_opponent": {o: dataclasses.asdict(q) for o, q in c_per.items()},
+                "kept": ok})
             if ok:
                 entry["kept"] = {"key": k, "from": label(teacher, k), "to": m}
                 teacher[k] = m
@@ -349,6 +384,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="the same on the confirmation rounds")
     p.add_argument("--confirm-tries", type=int, default=2,
                    help="candidates per iteration flown on the confirmation rounds")
+    p.add_argument("--worst-z", type=float, default=None,
+                   help="also require, on selection and confirmation, Δ ≥ this many standard "
+                   "errors against every opponent on its own (e.g. 0: no opponent worse off; "
+                   "default: the pooled Δ only)")
     it.add_teacher_arguments(p, TRAIN_OPPONENTS, "the final rounds")
     p.add_argument("--holdout-rounds", type=int, default=50, help="per held-out opponent")
     p.add_argument("--holdout-seed", type=int, default=900)
@@ -361,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = it.run_command("bvr-policy-teacher", lambda: search(
         args.out, args.start, games=args.games, seed=args.seed, confirm_seed=args.confirm_seed,
         keys=args.keys, iterations=args.iterations, z=args.z, z_confirm=args.z_confirm,
-        confirm_tries=args.confirm_tries,
+        confirm_tries=args.confirm_tries, worst_z=args.worst_z,
         opponents=[o for o in args.opponents.split(",") if o],
         holdout=[o for o in args.holdout.split(",") if o],
         holdout_rounds=args.holdout_rounds, holdout_seed=args.holdout_seed,

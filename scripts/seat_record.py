@@ -8,11 +8,14 @@ losses (destroyed) per round with their 95 % intervals (the tournament's own
 
     .venv/bin/python scripts/seat_record.py docs/experiment2_session8/shipped \\
         docs/experiment2_session8/shipped_seeds50
+
+A folder's ``results.json`` may be gzipped (``results.json.gz``, as kept under ``docs/``).
 """
 
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 from collections import defaultdict
 from pathlib import Path
@@ -28,7 +31,11 @@ def main() -> None:
     args = p.parse_args()
     rec: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     for run in args.runs:
-        for r in json.loads((run / "results.json").read_text(encoding="utf-8"))["rounds"]:
+        path = run / "results.json"
+        # Runs kept under docs/ are gzipped (results.json.gz).
+        text = (path.read_text(encoding="utf-8") if path.is_file() else
+                gzip.decompress((run / "results.json.gz").read_bytes()).decode("utf-8"))
+        for r in json.loads(text)["rounds"]:
             mine = [c for c, s in r["seats"].items() if s == args.seat]
             if len(mine) != 1:
                 continue  # not this seat's pairing (or a self pairing)

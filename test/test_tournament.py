@@ -125,3 +125,26 @@ def test_maneuver_config_reaches_the_bayes_seat_and_a_bad_one_is_refused(
     err = capsys.readouterr().err
     assert code == 2 and "--maneuver-config" in err and "row" in err, err
     assert not (tmp_path / "x").exists()
+
+
+def test_a_network_file_is_a_seat_and_a_broken_one_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """An earlier teacher's network plays as a seat, flown as its metadata says."""
+    from bvr_nodes.models import model_path
+
+    league = "docs/teacher_session8/network/network.bif"
+    settings = Settings(load_scenario(SCENARIO), MAX_TIME_S, controller="pid")
+    pilot = tournament.make_pilot(league, load_scenario(SCENARIO), settings).tactician
+    assert pilot.policy == "bayes" and pilot.config.fire_zone == 0.25  # its metadata
+    assert pilot.disengage_when_empty and pilot.keep_in_area
+    doc = tournament.tournament(["bayes", str(model_path("tactics.bif"))], 2, SEED, settings,
+                                SCENARIO, tmp_path / "t", 1, None, progress=False)
+    assert len(doc["rounds"]) == 2
+    broken = tmp_path / "broken.bif"
+    broken.write_text("not a network\n")
+    with pytest.raises(SystemExit) as exit_:
+        tournament.main(["--seats", f"bayes,{broken}", "--rounds", "1",
+                         "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "broken.npz: missing" in err, err
+    assert not (tmp_path / "x").exists()

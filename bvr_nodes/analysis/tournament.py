@@ -15,6 +15,7 @@ Seats (:data:`SEATS`; each flies the same actor, sensors and setpoint interface)
 | ``bayes`` | the AI: the fitted Bayesian network (``--network``) |
 | ``expert`` | the expert rules the network was fitted to |
 | ``aggressive``, ``disciplined``, ``defensive`` | the rule doctrines of :mod:`~bvr_nodes.core.tactics.doctrines` (operational area from the round's scenario) |
+| a network file (``*.bif``, ``*.xmlbif``, ``*.npz``) | another fitted network, flown as its metadata says (maneuvers, disengage, keep-in): e.g. an earlier teacher's, ``docs/teacher_session8/network/network.bif`` |
 
 Rounds run in ``--workers`` processes (default: the CPU count), or as Ray tasks with ``--ray
 ADDRESS`` (or ``RAY_ADDRESS``; ``--ray local`` starts a local Ray with ``--workers`` CPUs; Ray
@@ -61,7 +62,12 @@ from bvr_nodes.core.simulation.runner import (
 )
 from bvr_nodes.core.tactics.doctrines import DOCTRINES, DoctrineConfig, keep_in_radius_m
 from bvr_nodes.core.tactics.maneuvers import ManeuverConfig, load_maneuver_config
-from bvr_nodes.core.tactics.tactic_tables import TacticTables, file_sha256, runtime_path
+from bvr_nodes.core.tactics.tactic_tables import (
+    TacticTables,
+    file_sha256,
+    is_network_file,
+    runtime_path,
+)
 from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.core.weapons.engagement import DESTROYED, OPERATOR_ERROR, OUT_OF_AREA
 from bvr_nodes.models import default_actor_path, model_path
@@ -128,7 +134,10 @@ def schedule(seats: Sequence[str], rounds: int, seed: int, acmi_pairings: int = 
              focus: str | None = None) -> list[RoundSpec]:
     """Every round of the round robin (module docstring), pairing by pairing; with ``focus``
     only the pairings of that seat (one seat against each of the others)."""
-    order = sorted(set(seats), key=SEATS.index)
+    # Named seats in SEATS order, then network files in the order given.
+    order = sorted(dict.fromkeys(seats),
+                   key=lambda s: (SEATS.index(s), 0) if s in SEATS else (len(SEATS),
+                                                                      seats.index(s)))
     pairs = [(a, b) for a, b in itertools.combinations(order, 2) if focus in (None, a, b)]
     specs = []
     for p, (a, b) in enumerate(pairs):
@@ -155,8 +164,10 @@ def make_pilot(seat: str, scenario: Scenario, settings: Settings) -> TacticalPil
                               disengage_when_empty=disengage, config=config)
     elif seat in SEATS:
         tactician = Tactician(seat, doctrine_config=area, disengage_when_empty=disengage)
+    elif is_network_file(seat):
+        tactician = Tactician("bayes", _network(seat), doctrine_config=area)
     else:
-        raise ValueError(f"seat: {seat!r} is not one of {SEATS}")
+        raise ValueError(f"seat: {seat!r} is not one of {SEATS} or a network file")
     return TacticalPilot(tactician, make_controller(settings.controller, settings.actor_model))
 
 
@@ -448,9 +459,17 @@ def tournament(seats: Sequence[str], rounds: int, seed: int, settings: Settings,
 
 def _seat_list(text: str) -> list[str]:
     seats = [s.strip() for s in text.split(",") if s.strip()]
-    bad = [s for s in seats if s not in SEATS]
+    bad = [s for s in seats if s not in SEATS and not is_network_file(s)]
     if bad:
-        raise argparse.ArgumentTypeError(f"unknown seat {bad[0]!r} (known: {', '.join(SEATS)})")
+        raise argparse.ArgumentTypeError(
+            f"unknown seat {bad[0]!r} (known: {', '.join(SEATS)}, or a network file "
+            ".bif / .xmlbif / .npz)")
+    for s in seats:
+        if is_network_file(s):
+            try:
+                _network(s)
+            except ValueError as exc:
+                raise argparse.ArgumentTypeError(f"seat {s!r}: {exc}") from None
     if len(set(seats)) < 2:
         raise argparse.ArgumentTypeError("needs at least two different seats")
     return seats

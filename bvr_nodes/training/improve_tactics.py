@@ -69,7 +69,7 @@ from bvr_nodes.core.simulation.runner import TacticalPilot, make_controller, run
 from bvr_nodes.core.tactics import doctrines, expert
 from bvr_nodes.core.tactics.doctrines import DoctrineConfig, keep_in_radius_m
 from bvr_nodes.core.tactics.maneuvers import MANEUVERS, Maneuver
-from bvr_nodes.core.tactics.tactic_tables import TacticTables
+from bvr_nodes.core.tactics.tactic_tables import TacticTables, is_network_file
 from bvr_nodes.core.tactics.tactics import NS_PER_S, Decision, Tactician
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.training import dataset as ds
@@ -413,13 +413,10 @@ def check_ranges(checks: Sequence[tuple[str, float, float, float]]) -> None:
             raise ConfigError(f"{flag}: {value} is out of range [{lo}, {hi}]")
 
 
-NETWORK_SUFFIXES: tuple[str, ...] = (".bif", ".xmlbif", ".npz")
-
-
 def is_network_seat(opponent: str) -> bool:
     """Whether an opponent names a fitted network file rather than a policy (a league of past
     policies: ``docs/teacher_session*/network/tactics.bif``)."""
-    return opponent.endswith(NETWORK_SUFFIXES)
+    return is_network_file(opponent)
 
 
 def check_seats(start: str, opponents: Sequence[str]) -> None:
@@ -433,7 +430,7 @@ def check_seats(start: str, opponents: Sequence[str]) -> None:
                 raise ConfigError(f"opponent {o!r}: {exc}") from exc
         elif o not in OPPONENTS:
             raise ConfigError(f"opponent {o!r} is not one of {OPPONENTS} or a network file "
-                              f"({', '.join(NETWORK_SUFFIXES)})")
+                              "(.bif, .xmlbif, .npz)")
     if not os.path.isfile(start):
         raise ConfigError(f"--start: no network at {start}")
 

@@ -94,6 +94,12 @@ def evidence(situation: Situation, soft: bool = False) -> tuple[dict[str, str],
     return hard, virtual
 
 
+def is_network_file(name: str | Path) -> bool:
+    """Whether ``name`` names a fitted network by its suffix (``.bif``, ``.xmlbif``, ``.npz``):
+    how a seat or an opponent given as a file is told from a policy name."""
+    return Path(name).suffix.lower() in (*NETWORK_SUFFIXES, RUNTIME_SUFFIX)
+
+
 def runtime_path(network_path: str | Path) -> Path:
     """The runtime ``.npz`` of a network path: beside a ``.bif``/``.xmlbif`` (same stem), or
     the path itself if it is one. ``ValueError`` for any other suffix."""

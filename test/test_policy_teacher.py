@@ -118,12 +118,14 @@ def test_one_short_run_end_to_end(tmp_path, capsys):
     out = tmp_path / "pt"
     args = ["--games", "2", "--max-time", "60", "--keys", "1", "--iterations", "1",
             "--opponents", "expert", "--holdout", "disciplined", "--holdout-rounds", "2",
-            "--z", "0", "--z-confirm", "-10", "--workers", "1", "--out", str(out),
-            "--no-progress"]
+            "--z", "0", "--z-confirm", "-10", "--worst-z", "-10", "--workers", "1",
+            "--out", str(out), "--no-progress"]
     assert pt.main(args) == 0
     summary = json.loads((out / "summary.json").read_text())
     report = json.loads((out / "report.json").read_text())
     assert len(report) == 1 and len(report[0]["candidates"]) == 5  # one key, five maneuvers
+    assert summary["settings"]["worst_z"] == -10.0
+    assert all(set(c["by_opponent"]) == {"expert"} for c in report[0]["candidates"])
     assert "### Iteration 0" in (out / "report.md").read_text()
     teacher = it.load_teacher(out / "teacher.json")
     assert len(teacher) == 2 * len(summary["teacher"])

@@ -20,8 +20,14 @@ import json
 from pathlib import Path
 
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
+from bvr_nodes.core.tactics.tactic_tables import is_network_file
 from bvr_nodes.training import improve_tactics as it
 from bvr_nodes.training import policy_teacher as pt
+
+
+def _file_tag(path: str) -> str:
+    """A network file's path as part of a cache name ('/' → '_', no suffix)."""
+    return Path(path).with_suffix("").as_posix().replace("/", "_")
 
 
 def main() -> int:
@@ -50,10 +56,8 @@ def main() -> int:
         p.error(f"{a.run}: not a finished bvr-policy-teacher run ({exc})")
     games = a.games or settings["games"]
     opponents = a.opponents.split(",") if a.opponents else settings["opponents"]
-    # A network seat is a path: its cache names use the path with '/' as '_'.
     tag = "" if opponents == settings["opponents"] else "_".join(
-        Path(o).with_suffix("").as_posix().replace("/", "_") if it.is_network_seat(o) else o
-        for o in opponents) + "_"
+        _file_tag(o) if is_network_file(o) else o for o in opponents) + "_"
     try:
         actor, base_scenario, _flies = it.teacher_inputs(
             settings["start"], opponents, None, settings["actor_model"],
@@ -88,7 +92,7 @@ def main() -> int:
               f"again of {len(base)}); " + "; ".join(per), flush=True)
         print(f"  its record: {pt.record_of([changed.get(j, r) for j, r in enumerate(base)])}")
     for net in a.network:
-        safe = Path(net).with_suffix("").as_posix().replace("/", "_")
+        safe = _file_tag(net)
         flown = fly(f"net_{safe}_{tag}{a.seed}_{games}", pt.fitted_jobs(jobs, net, settings["start"]))
         d = pt.paired(base, dict(enumerate(flown)))
         print(f"{net}: {pt.record_of(flown)}; Δ {d.delta:+.3f} ± {d.se:.3f} against the base",

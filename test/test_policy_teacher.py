@@ -8,7 +8,7 @@ import json
 import pytest
 
 from bvr_nodes.core.common.config import load_scenario
-from bvr_nodes.core.tactics.tactic_tables import TacticTables
+from bvr_nodes.core.tactics.tactic_tables import TacticTables, is_network_file
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.nodes import share_path
 from bvr_nodes.training import improve_tactics as it
@@ -98,7 +98,7 @@ def test_a_past_network_is_a_seat_flown_as_its_metadata_says(tmp_path):
     load is a one-line error naming it."""
     scenario = load_scenario(share_path("config", "scenario_default.yaml"))
     league = model_path("tactics.bif")
-    assert it.is_network_seat(league) and not it.is_network_seat("self")
+    assert is_network_file(league) and not is_network_file("self")
     it.check_seats(league, [league, "expert"])
     job = it.RoundJob(0, 7, "red", league, league, 0.0, 10.0, scenario, 40.0,
                       default_actor_path())

@@ -203,7 +203,7 @@ class RoundJob:
     | index | round id, unique over the run (the dataset's ``engagement``) |
     | seed | geometry and scenario seed (:func:`~bvr_nodes.core.simulation.geometry.random_scenario`) |
     | learner | the learner's colour (``red`` / ``blue``) |
-    | opponent | :data:`OPPONENTS` entry (``self`` = the learner's network, greedy) or the path of a fitted network (:func:`is_network_seat`: a past policy, flown as its metadata says) |
+    | opponent | :data:`OPPONENTS` entry (``self`` = the learner's network, greedy) or the path of a fitted network (:func:`~bvr_nodes.core.tactics.tactic_tables.is_network_file`: a past policy, flown as its metadata says) |
     | network | the learner's network (``.bif`` with its ``.npz``, or the ``.npz``) |
     | epsilon, hold_s | exploration (0: greedy, the held-out rounds) |
     | base, max_time_s, actor_model | scenario, time limit, actor |
@@ -253,7 +253,7 @@ def play(job: RoundJob) -> dict[str, Any]:
         other = Tactician("bayes", _tables(job.opponent_network or job.network),
                           doctrine_config=area,
                           disengage_when_empty=True, keep_in_area=job.keep_in_area)
-    elif is_network_seat(job.opponent):
+    elif is_network_file(job.opponent):
         # A past policy: its maneuvers, disengage and keep-in as its metadata records.
         other = Tactician("bayes", _tables(job.opponent), doctrine_config=area)
     else:
@@ -413,17 +413,11 @@ def check_ranges(checks: Sequence[tuple[str, float, float, float]]) -> None:
             raise ConfigError(f"{flag}: {value} is out of range [{lo}, {hi}]")
 
 
-def is_network_seat(opponent: str) -> bool:
-    """Whether an opponent names a fitted network file rather than a policy (a league of past
-    policies: ``docs/teacher_session*/network/tactics.bif``)."""
-    return is_network_file(opponent)
-
-
 def check_seats(start: str, opponents: Sequence[str]) -> None:
     """:class:`ConfigError` for an unknown opponent, an opponent network that does not load,
     or a missing start network."""
     for o in opponents:
-        if is_network_seat(o):
+        if is_network_file(o):
             try:
                 _tables(o)
             except ValueError as exc:
@@ -570,7 +564,7 @@ def _resume_or_fly(cache: Path, jobs: Sequence[RoundJob], workers: int, ray: str
                     + ([] if not j.overrides else ["overrides", *map(list, j.overrides)])
                     + ([] if j.opponent_network is None
                        else ["opponent", digest(_npz(j.opponent_network))])
-                    + ([digest(_npz(j.opponent))] if is_network_seat(j.opponent) else [])
+                    + ([digest(_npz(j.opponent))] if is_network_file(j.opponent) else [])
                     for j in jobs],
            # The scenario's content, not its path: a field added or a default changed (session
            # 6: full fuel) changes every round, and a cache keyed on the path reused stale ones.

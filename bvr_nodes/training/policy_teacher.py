@@ -114,7 +114,9 @@ class Paired:
 
     @property
     def z(self) -> float:
-        return self.delta / self.se if self.se > 0 else (math.inf if self.delta > 0 else 0.0)
+        if self.se > 0:
+            return self.delta / self.se
+        return math.copysign(math.inf, self.delta) if self.delta else 0.0
 
 
 def paired(base: Sequence[Mapping[str, Any]], changed: Mapping[int, Mapping[str, Any]]
@@ -139,9 +141,9 @@ def paired_by_opponent(base: Sequence[Mapping[str, Any]],
 
 
 def worst_z_of(by_opponent: Mapping[str, Paired]) -> float:
-    """The smallest Δ / SE over the opponents (an opponent whose rounds never changed counts
-    0): how much worse off the candidate leaves its worst-served opponent."""
-    return min((p.delta / p.se if p.se > 0 else 0.0) for p in by_opponent.values())
+    """The smallest :attr:`Paired.z` over the opponents (an opponent whose rounds never changed
+    counts 0): how much worse off the candidate leaves its worst-served opponent."""
+    return min(p.z for p in by_opponent.values())
 
 
 def label(teacher: Mapping[str, str], key: str) -> str:

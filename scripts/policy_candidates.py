@@ -47,9 +47,10 @@ def main() -> int:
     a = p.parse_intermixed_args()
     for cand in a.candidates:
         key, _, maneuver = cand.rpartition("=")
-        if len(key.split("|")) != 9 or maneuver not in MANEUVER_NAMES:
-            p.error(f"candidate {cand!r}: expected the nine hard states joined by '|', '=', and "
-                    f"one of {', '.join(MANEUVER_NAMES)}")
+        if len(key.split("|")) not in (9, 10) or maneuver not in MANEUVER_NAMES:
+            p.error(f"candidate {cand!r}: expected the ten hard states (or the paper's nine, "
+                    f"for both values of C) joined by '|', '=', and one of "
+                    f"{', '.join(MANEUVER_NAMES)}")
     try:
         settings = json.loads((Path(a.run) / "summary.json").read_text())["settings"]
     except (OSError, ValueError, KeyError) as exc:
@@ -80,10 +81,11 @@ def main() -> int:
     print(f"base, seeds {a.seed}-{a.seed + games - 1}: {pt.record_of(base)}")
     for cand in a.candidates:
         key, _, maneuver = cand.rpartition("=")
-        idx = [j for j, r in enumerate(base) if pt.met(r, key)]
+        keys = it.expand_key(key, flagged=False)
+        idx = [j for j, r in enumerate(base) if any(pt.met(r, k) for k in keys)]
         safe = cand.replace("|", "").replace("=", "_")
-        flown = fly(f"{safe}_{tag}{a.seed}_{games}", pt.with_teacher([jobs[j] for j in idx],
-                                                               {key: maneuver}))
+        flown = fly(f"{safe}_{tag}{a.seed}_{games}", pt.with_teacher(
+            [jobs[j] for j in idx], dict.fromkeys(keys, maneuver)))
         changed = dict(zip(idx, flown))
         d = pt.paired(base, changed)
         per = [f"{opp} {po.delta:+.3f} ± {po.se:.3f}"

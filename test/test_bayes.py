@@ -50,7 +50,7 @@ def test_head_to_head_structure(selector):
     assert set(model.edges()) == {(v, MANEUVER_NODE) for v in fuzzy.VARIABLES}
     assert model.get_parents(MANEUVER_NODE) and not model.get_children(MANEUVER_NODE)
     cpd = model.get_cpds(MANEUVER_NODE)
-    assert cpd.get_values().shape == (6, 3 ** 3 * 2 * 2 ** 5)
+    assert cpd.get_values().shape == (6, 3 ** 3 * 2 * 2 ** 6)
     assert set(cpd.state_names[MANEUVER_NODE]) == set(MANEUVER_NAMES)
     assert selector.metadata["data_size"] == N_TRAIN
     assert selector.metadata["prior"]["prior_type"] == "backoff"
@@ -100,7 +100,7 @@ def test_nan_evidence_is_left_out_not_a_state(selector):
     hard, virtual = selector.evidence(s)
     assert "S_A" not in hard and not virtual
     assert hard == {"S_H": "Z", "S_V": "Z", "S_D": "S", "W": "N", "S": "Y", "G": "N",
-                    "F": "Y", "L": "N"}
+                    "F": "Y", "L": "N", "C": "Y"}
     p = selector.posterior_array(hard)
     # Left out = summed over the prior of S_A, which is neither of its states on its own.
     prior = selector.model.get_cpds("S_A")
@@ -111,8 +111,10 @@ def test_nan_evidence_is_left_out_not_a_state(selector):
     np.testing.assert_allclose(p, selector.posterior_ve(hard), atol=1e-12)
     # No track at all: the four scores are all left out, the query still answers.
     post = selector.posterior(Situation(s_radar_track=False))
-    assert max(post, key=post.get) == "s_maneuver"
+    assert max(post, key=post.get) == "directional_attack"  # no contact yet: break through
     assert sum(post.values()) == pytest.approx(1.0)
+    post = selector.posterior(Situation(s_radar_track=False, c_contact=True))
+    assert max(post, key=post.get) == "s_maneuver"  # contact lost: search
 
 
 def test_fast_path_equals_variable_elimination(selector, probes):

@@ -31,7 +31,8 @@ def test_each_rule():
     assert choose(**{**TRACK, "s_d": 0.3, "s_h": 0.15}) is Maneuver.CLIMBING_EXPANSION
     assert choose(**{**TRACK, "s_d": 0.3}) is Maneuver.S_MANEUVER  # near, level, no shot
     assert choose(**{**TRACK, "s_d": 0.3, "s_h": -0.2}) is Maneuver.S_MANEUVER
-    assert choose() is Maneuver.S_MANEUVER  # no track: search
+    assert choose() is Maneuver.DIRECTIONAL_ATTACK  # no contact yet (or a kill): break through
+    assert choose(c_contact=True) is Maneuver.S_MANEUVER  # contact lost: search
     assert choose(**{**TRACK, "s_d": math.nan}) is Maneuver.CLIMBING_EXPANSION
 
 
@@ -47,10 +48,13 @@ def test_priority_order():
 
 
 def test_rules_table_matches_rule_numbers():
-    assert [r[0] for r in expert.RULES] == list(range(1, 8))
-    states = {"W": "N", "F": "Y", "G": "N", "L": "N", "S": "N"}
-    assert expert.rule_from_states(states) == 7
-    assert expert.maneuver_from_states(states) is expert.RULES[6][1]
+    assert [r[0] for r in expert.RULES] == list(range(1, 9))
+    states = {"W": "N", "F": "Y", "G": "N", "L": "N", "S": "N", "C": "Y"}
+    assert expert.rule_from_states(states) == 8
+    assert expert.maneuver_from_states(states) is expert.RULES[7][1]
+    assert expert.rule_from_states({**states, "C": "N"}) == 7
+    # A key of the paper's nine states (C unknown) reads as before C existed: the search.
+    assert expert.rule_from_states({k: v for k, v in states.items() if k != "C"}) == 8
 
 
 def test_policy_is_a_function_of_the_network_states_only():
@@ -63,7 +67,7 @@ def test_policy_is_a_function_of_the_network_states_only():
         m = expert.choose(s)
         assert seen.setdefault(key, m) is m
         rules[expert.rule_from_states(fuzzy.hard_states(s))] += 1
-    assert set(rules) == set(range(1, 8))  # the synthetic generator reaches every rule
+    assert set(rules) == set(range(1, 9))  # the synthetic generator reaches every rule
 
 
 def test_expert_flies_an_assessed_situation():

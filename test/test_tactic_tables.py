@@ -116,19 +116,19 @@ def _table(saved: dict[str, Path]) -> np.ndarray:
 
 def _column_off(saved: dict[str, Path]) -> np.ndarray:
     table = _table(saved)
-    table[0, 0, 0, 0, 0, 0, 0, 0, 0, :] *= 2.0
+    table[0, 0, 0, 0, 0, 0, 0, 0, 0, 0, :] *= 2.0
     return table
 
 
 def _nan(saved: dict[str, Path]) -> np.ndarray:
     table = _table(saved)
-    table[1, 2, 0, 1, 0, 1, 0, 1, 0, 3] = np.nan
+    table[1, 2, 0, 1, 0, 1, 0, 1, 0, 1, 3] = np.nan
     return table
 
 
 @pytest.mark.parametrize(("change", "message"), [
     (lambda s: {"table": _table(s)[..., :5]}, "table: shape"),
-    (lambda s: {"table": _table(s).reshape(27, 64, 6)}, "table: shape"),
+    (lambda s: {"table": _table(s).reshape(27, 128, 6)}, "table: shape"),
     (lambda s: {"table": _column_off(s)}, "1 columns do not sum to 1"),
     (lambda s: {"table": _nan(s)}, "non-finite"),
     (lambda s: {"prior_W": np.array([0.7, 0.7])}, "prior of W"),

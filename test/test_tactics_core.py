@@ -119,8 +119,8 @@ def test_bayes_policy_uses_the_network_posterior(selector, situations, soft: boo
 
 def test_decide_applies_the_gate_and_missiles_preempt() -> None:
     tac = Tactician("expert", decision_period_s=1.0, hysteresis=0.1)
-    search = Situation(f_inside_area=True, own_heading_rad=1.0, own_altitude_m=6000.0,
-                       own_east_m=5000.0, own_north_m=0.0, v_a_mps=280.0)
+    search = Situation(f_inside_area=True, c_contact=True, own_heading_rad=1.0,
+                       own_altitude_m=6000.0, own_east_m=5000.0, own_north_m=0.0, v_a_mps=280.0)
     far = Situation(s_radar_track=True, s_d=0.8, s_h=0.0, s_v=0.0, s_a=0.0,
                     target_bearing_rad=0.5, own_heading_rad=1.0, own_altitude_m=6000.0,
                     own_east_m=5000.0, own_north_m=0.0, v_a_mps=280.0)
@@ -236,8 +236,9 @@ def test_escape_offset_turns_the_drag_into_a_beam_on_the_nearer_side() -> None:
 def test_the_tactician_searches_about_the_last_track_for_search_memory_s() -> None:
     """A track lost at the radar's edge: the search stays about its bearing (T_last) for
     ``search_memory_s``, then falls back to the penetration point (Table 1); reset forgets."""
-    own = {"f_inside_area": True, "own_heading_rad": 1.0, "own_altitude_m": 6000.0,
-           "own_east_m": 0.0, "own_north_m": -50_000.0, "v_a_mps": 280.0}
+    own = {"f_inside_area": True, "c_contact": True, "own_heading_rad": 1.0,
+           "own_altitude_m": 6000.0, "own_east_m": 0.0, "own_north_m": -50_000.0,
+           "v_a_mps": 280.0}
     seen = Situation(**own, s_radar_track=True, s_d=0.9, s_h=0.0, s_v=0.0, s_a=0.0,
                      target_bearing_rad=2.0, time_s=0.0)
     a = ManeuverConfig().s_amplitude_rad

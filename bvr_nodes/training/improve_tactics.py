@@ -91,19 +91,31 @@ def inside_no_escape(situation: Situation) -> bool:
 
 
 def teacher_key(states: Mapping[str, str | None], inside_r_ne: bool) -> str:
-    """``S_A|S_H|S_V|S_D|W|S|G|F|L|E``: the nine hard states (empty = unknown) and E = 1
+    """``S_A|S_H|S_V|S_D|W|S|G|F|L|C|E``: the ten hard states (empty = unknown) and E = 1
     inside R_ne."""
     return "|".join([*(states.get(v) or "" for v in fuzzy.VARIABLES), "1" if inside_r_ne else "0"])
 
 
 def parent_key(key: str) -> str:
-    """The nine hard states of a teacher key, without the R_ne flag: what the network sees,
+    """The ten hard states of a teacher key, without the R_ne flag: what the network sees,
     so a teacher table keyed this way is one the network can represent exactly."""
     return key.rsplit("|", 1)[0]
 
 
+def expand_key(key: str, flagged: bool = True) -> list[str]:
+    """``key`` in the current layout: as it is, or, for a key of the paper's nine states
+    (written before the contact parent C existed, e.g. by sessions 5–12), the two keys it
+    stands for, C = Y and C = N (the teacher that wrote it did not see C). ``flagged``: the
+    key ends in the R_ne flag (a teacher key) rather than being a parent key."""
+    parts = key.split("|")
+    if len(parts) != len(fuzzy.PAPER_VARIABLES) + int(flagged):
+        return [key]
+    head, tail = parts[:len(fuzzy.PAPER_VARIABLES)], parts[len(fuzzy.PAPER_VARIABLES):]
+    return ["|".join([*head, c, *tail]) for c in fuzzy.BINARY_STATES]
+
+
 def key_states(key: str) -> dict[str, str | None]:
-    """The nine hard states of a teacher key (``None`` = unknown)."""
+    """The ten hard states of a teacher key (``None`` = unknown)."""
     parts = key.split("|")
     return {v: (parts[i] or None) for i, v in enumerate(fuzzy.VARIABLES)}
 
@@ -383,11 +395,14 @@ def load_teacher(path: str | os.PathLike) -> dict[str, str]:
     if not isinstance(overrides, dict):
         raise ConfigError(f"teacher {path}: 'overrides' must be a mapping key → maneuver")
     names = {m.value for m in MANEUVERS}
+    expanded: dict[str, str] = {}
     for key, m in overrides.items():
+        expanded.update(dict.fromkeys(expand_key(str(key)), m))
+    for key, m in expanded.items():
         parts = str(key).split("|")
         if len(parts) != len(fuzzy.VARIABLES) + 1 or parts[-1] not in ("0", "1"):
-            raise ConfigError(f"teacher {path}: key {key!r} is not S_A|S_H|S_V|S_D|W|S|G|F|L|E "
-                              "(E = 0 or 1)")
+            raise ConfigError(f"teacher {path}: key {key!r} is not S_A|S_H|S_V|S_D|W|S|G|F|L|C|E "
+                              "(E = 0 or 1; a key without C stands for both of its values)")
         for v, state in zip(fuzzy.VARIABLES, parts):
             if state and state not in fuzzy.STATES[v]:
                 raise ConfigError(f"teacher {path}: key {key!r}: {v} = {state!r} is not one of "
@@ -395,7 +410,7 @@ def load_teacher(path: str | os.PathLike) -> dict[str, str]:
         if m not in names:
             raise ConfigError(f"teacher {path}: key {key!r}: {m!r} is not a maneuver "
                               f"({sorted(names)})")
-    return {str(k): str(v) for k, v in overrides.items()}
+    return {str(k): str(v) for k, v in expanded.items()}
 
 
 def save_teacher(path: str | os.PathLike, teacher: Mapping[str, str]) -> None:
@@ -458,7 +473,8 @@ def teacher_inputs(start: str, seats: Sequence[str], fit_dataset: str | None,
 def row_key(row: Mapping[str, str]) -> str:
     """The teacher key of a dataset row written by :func:`write_dataset` (it has
     ``inside_r_ne``)."""
-    return teacher_key({v: (row[v] or None) for v in fuzzy.VARIABLES}, row["inside_r_ne"] == "1")
+    return teacher_key({v: (row.get(v) or None) for v in fuzzy.VARIABLES},
+                       row["inside_r_ne"] == "1")
 
 
 # --------------------------------------------------------------------------- dataset

@@ -63,13 +63,13 @@ TARGET_ACCURACY = 0.90
 
 def hard_evidence(row: Mapping[str, str]) -> Hard:
     """Hard state of every network variable from a CSV row (``None`` = unknown)."""
-    return {v: (row[v] or None) for v in fuzzy.VARIABLES}
+    return {v: (row.get(v) or None) for v in fuzzy.VARIABLES}
 
 
 def soft_evidence(row: Mapping[str, str]) -> tuple[Hard, Soft]:
     """(hard binaries, score membership degrees) from a CSV row, as
     :meth:`TacticSelector.evidence` builds them with ``soft=True``."""
-    hard: Hard = {v: (row[v] or None) for v in fuzzy.BINARY_VARIABLES}
+    hard: Hard = {v: (row.get(v) or None) for v in fuzzy.BINARY_VARIABLES}
     virtual: Soft = {}
     for v in fuzzy.SCORE_VARIABLES:
         cells = {s: row[f"mu_{v}_{s}"] for s in fuzzy.STATES[v]}

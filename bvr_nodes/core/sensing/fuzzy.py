@@ -33,7 +33,8 @@ centres at ±1 would leave everything "Z"; the boundaries are set where the tact
 (1000 m of height, Mach 0.1 of speed, 40 km ≈ the AIM-120-class launch range at medium
 altitude, a quarter of the angle-advantage span).
 
-Binary signals W, S, G, F, L (the paper's list "W, S, G, V, F" has V for L):
+Binary signals W, S, G, F, L (the paper's list "W, S, G, V, F" has V for L) and C (contact, a
+tenth parent that is not the paper's: :mod:`~bvr_nodes.core.sensing.situation`, deviations):
 
 | set | shape | μ(x) | hard state |
 | --- | --- | --- | --- |
@@ -52,16 +53,18 @@ from bvr_nodes.core.sensing.situation import Situation
 #: What S_A is (:func:`bvr_nodes.core.sensing.situation.angle_advantage`), recorded with a network.
 S_A_DEFINITION = "angle_advantage"
 
-#: Network variables in canonical order: the four scores, then the five binaries.
+#: Network variables in canonical order: the four scores, then the binaries (C last).
 SCORE_VARIABLES: tuple[str, ...] = ("S_A", "S_H", "S_V", "S_D")
-BINARY_VARIABLES: tuple[str, ...] = ("W", "S", "G", "F", "L")
+BINARY_VARIABLES: tuple[str, ...] = ("W", "S", "G", "F", "L", "C")
 VARIABLES: tuple[str, ...] = SCORE_VARIABLES + BINARY_VARIABLES
+#: The paper's nine parents (networks fitted before C existed have exactly these).
+PAPER_VARIABLES: tuple[str, ...] = VARIABLES[:-1]
 
 #: Situation field feeding each network variable.
 SOURCE_FIELD: dict[str, str] = {
     "S_A": "s_a", "S_H": "s_h", "S_V": "s_v", "S_D": "s_d",
     "W": "w_missile_warning", "S": "s_radar_track", "G": "g_datalink_guidance",
-    "F": "f_inside_area", "L": "l_launch_cue",
+    "F": "f_inside_area", "L": "l_launch_cue", "C": "c_contact",
 }
 
 _BINARY = frozenset(BINARY_VARIABLES)
@@ -148,8 +151,13 @@ def state(variable: str, x: float) -> str | None:
 
 
 def values_of(situation: Situation) -> dict[str, float]:
-    """The crisp input of every network variable, as floats (NaN = unknown)."""
-    return {v: float(getattr(situation, SOURCE_FIELD[v])) for v in VARIABLES}
+    """The crisp input of every network variable, as floats (NaN = unknown); a radar track is
+    a contact (C = 1 whenever S = 1, as the sensors report it, also for a hand-built
+    situation)."""
+    values = {v: float(getattr(situation, SOURCE_FIELD[v])) for v in VARIABLES}
+    if situation.s_radar_track:
+        values["C"] = 1.0
+    return values
 
 
 def hard_states(situation: Situation) -> dict[str, str | None]:

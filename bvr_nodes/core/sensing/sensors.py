@@ -19,6 +19,7 @@ are NaN (no radar track → no target position), never zero.
 | inside_area | 0/1 | inside the operational-area boundary (F) |
 | launch_cue | 0/1 | track inside own launch zone (launch-zone table), a missile left, launch interval elapsed (L) |
 | missiles_left | count | own missiles not yet fired |
+| contact | 0/1 | a live opponent has been in contact: tracked at least once since the start, and not shot down by an own missile since (C, a tenth network parent: deviation) |
 
 Sensor models (parameters in :class:`~bvr_nodes.core.common.config.SensorsConfig`):
 
@@ -29,6 +30,7 @@ Sensor models (parameters in :class:`~bvr_nodes.core.common.config.SensorsConfig
 | datalink | own missiles not yet locked on by their seeker need midcourse support (G); G_az points at the oldest |
 | area | own position inside the operational area (:mod:`bvr_nodes.core.weapons.engagement`) |
 | launch cue | computed by the rules: track inside the launch zone (R_max or R_ne of the table swept from the missile model), missile left, launch interval elapsed; advice only, the world lets a pilot fire at any track |
+| contact | the world's memory of this aircraft's radar: set by its first track of an opponent, cleared when one of its own missiles hits the tracked opponent (the missile's datalink reports the hit), so it tells the start of a round and the time after a kill from a search for a lost track |
 
 What the missile-warning receiver hears (W, M_az): a radar warner detects emitters, so it hears
 a missile only once its active seeker radiates (``MissileState.seeker_on``: from the moment the
@@ -81,6 +83,7 @@ class SensorReport(NamedVector):
     inside_area: bool = True
     launch_cue: bool = False
     missiles_left: int = 0
+    contact: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -182,9 +185,11 @@ def nearest_bearing(own: AircraftState, pos: np.ndarray, max_range_m: float = ma
 
 def build_report(time_s: float, own: AircraftState, track: RadarTrack | None,
                  mwr_bearing_rad: float, guided_bearing_rad: float, datalink_active: bool,
-                 inside_area: bool, launch_cue: bool, missiles_left: int) -> SensorReport:
-    """Assemble a :class:`SensorReport` from the sensor outputs (NaN where nothing is known)."""
-    common = {
+                 inside_area: bool, launch_cue: bool, missiles_left: int,
+                 contact: bool = False) -> SensorReport:
+    """Assemble a :class:`SensorReport` from the sensor outputs (NaN where nothing is known);
+    ``contact`` is the world's memory (module table), true whenever there is a track."""
+    common = {"contact": contact or track is not None,
         "time_s": time_s, "mwr_warning": math.isfinite(mwr_bearing_rad),
         "missile_bearing_rad": mwr_bearing_rad, "datalink_active": datalink_active,
         "guided_missile_bearing_rad": guided_bearing_rad, "inside_area": inside_area,

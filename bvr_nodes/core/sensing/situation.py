@@ -25,6 +25,7 @@ horizontal velocity vector; all angles compass-style, clockwise positive):
 | G | ``g_datalink_guidance`` | 0/1 | own missile in flight needs midcourse support |
 | F | ``f_inside_area`` | 0/1 | inside the operational area |
 | L | ``l_launch_cue`` | 0/1 | track inside the launch zone (table R_max or R_ne) and a missile left |
+| C | ``c_contact`` | 0/1 | a live opponent has been in contact: tracked since the start, not shot down since (deviation, below) |
 
 Extra fields the maneuver library needs (the tactics node sees only ``<ac>/situation``):
 
@@ -54,6 +55,12 @@ Reading of the paper (section 2.2 and Fig. 3) and deviations:
   LOS, 0 when it flies away from us): +1 in the target's rear hemisphere pointing at it
   (offensive), 0 head-on or both cold, −1 with the target behind us pointing at us
   (defensive). Same range and fuzzy sets as before (P > 0.5: offensive, N < −0.5: defensive).
+- **C, contact, is a tenth binary signal (deviation).** With no track the nine signals are
+  the same at the start of a round, in a search for a lost track and after a kill, so a
+  network over them cannot fly the paper's Fig 15 sequence (directional breakthrough at the
+  start and again after the kill, the S maneuver to search in between). C is the sensors'
+  memory (:class:`~bvr_nodes.core.sensing.sensors.SensorReport` ``contact``): Y from the first
+  track of the opponent until an own missile reports hitting it.
 - ``S_D = ΔD / 100`` has no unit in the paper; ΔD is read in km so that 100 km → 1 (a BVR
   scale; with metres every BVR range would saturate at 1).
 - ΔH sign: target minus own, the same order as the paper's S_V = (VT − VA) / 340.
@@ -110,6 +117,7 @@ class Situation(NamedVector):
     g_datalink_guidance: bool = False
     f_inside_area: bool = True
     l_launch_cue: bool = False
+    c_contact: bool = False
     time_s: float = 0.0
     delta_phi_rad: float = NAN
     own_heading_rad: float = NAN
@@ -204,6 +212,7 @@ def assess(own: AircraftState, report: SensorReport) -> Situation:
         g_datalink_guidance=bool(report.datalink_active),
         f_inside_area=bool(report.inside_area),
         l_launch_cue=bool(report.launch_cue),
+        c_contact=bool(report.contact),
         time_s=report.time_s,
         delta_phi_rad=delta_phi,
         own_heading_rad=own.heading_rad,

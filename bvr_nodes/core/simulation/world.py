@@ -145,6 +145,8 @@ class World:
         self._last_launch_s = {n: -math.inf for n in self.names}
         self._trigger = dict.fromkeys(self.names, False)
         self._outside_since: dict[str, float | None] = dict.fromkeys(self.names)
+        # Sensor memory (SensorReport.contact): a live opponent tracked since the start.
+        self._contact = dict.fromkeys(self.names, False)
         rules = self.scenario.rules
         for i, ac in enumerate(self.scenario.aircraft):
             ic = InitialConditions(ac.lat_deg, ac.lon_deg, ac.altitude_m,
@@ -281,6 +283,8 @@ class World:
                                                   **e.detail}))
             if e.kind == "hit" and self.alive[target]:
                 self._remove(target, engagement.DESTROYED)
+            if e.kind == "hit":
+                self._contact[owner] = False  # the kill is known: the missile reports its hit
 
     def _boundary(self, t1: float, out: list[Event]) -> None:
         rules = self.scenario.rules
@@ -326,6 +330,7 @@ class World:
                         track = tr
             self._tracks[name] = track
             if track is not None:
+                self._contact[name] = True
                 self._track_of[i] = self._index[track.target]
                 self._track_pv[:, i] = (track.east_m, track.north_m, track.up_m,
                                         track.v_east_mps, track.v_north_mps, track.v_up_mps)
@@ -348,7 +353,7 @@ class World:
             self._reports[name] = sensors.build_report(
                 t, own, track, mwr, guided, supporting,
                 engagement.inside_area(own.east_m, own.north_m, rules), cue,
-                self.missiles_left[name])
+                self.missiles_left[name], self._contact[name])
 
     def _decide(self, t1: float, out: list[Event]) -> None:
         if self._alive_arr.all() and t1 < self.scenario.max_time_s - 1e-9:

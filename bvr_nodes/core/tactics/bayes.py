@@ -1,12 +1,14 @@
 """Bayesian tactic selector (paper sections 2.3.2–2.3.3): situation → posterior over maneuvers.
 
-Topology (head-to-head): the nine fuzzified situation variables are independent root nodes and
-all parents of the single child ``Maneuver``:
+Topology (head-to-head): the ten fuzzified situation variables (the paper's nine and the
+contact C, a deviation: :mod:`~bvr_nodes.core.sensing.situation`) are independent root nodes and
+all parents of the single child ``Maneuver``; a network fitted before C existed has the nine
+and loads as it was (evidence on C is then ignored):
 
 ```
-S_A  S_H  S_V  S_D  W  S  G  F  L
-  \\    \\   |    |   |  |  |  /  /
-   `-----`--+----+---+--+--+-'--'
+S_A  S_H  S_V  S_D  W  S  G  F  L  C
+  \\    \\   |    |   |  |  |  /  /  /
+   `-----`--+----+---+--+--+-'--'--'
                  Maneuver (6 states)
 ```
 
@@ -14,12 +16,12 @@ S_A  S_H  S_V  S_D  W  S  G  F  L
 | --- | --- | --- |
 | S_A, S_H, S_V | P, Z, N | Gaussian fuzzification of the scores (:mod:`bvr_nodes.core.sensing.fuzzy`) |
 | S_D | L, S | Gaussian fuzzification of S_D |
-| W, S, G, F, L | Y, N | triangular fuzzification of the binary signals |
+| W, S, G, F, L, C | Y, N | triangular fuzzification of the binary signals |
 | Maneuver | the six of :data:`~bvr_nodes.core.tactics.maneuvers.MANEUVER_NAMES` | expert label |
 
 Fitting: pgmpy 1.1.2 ``DiscreteBayesianEstimator`` (Bayesian estimation) with a Dirichlet prior
-(:class:`PriorConfig`). The Maneuver CPD has 3³·2·2⁵ = 1728 parent configurations, most never
-seen in a dataset; an unseen column is its prior. The default prior is a Dirichlet whose pseudo
+(:class:`PriorConfig`). The Maneuver CPD has 3³·2·2⁶ = 3456 parent configurations (1728
+without C), most never seen in a dataset; an unseen column is its prior. The default prior is a Dirichlet whose pseudo
 counts follow a naive-Bayes prediction from the same data (total weight 1 per column): an
 unseen column falls back to what the parents say one by one, a seen one is dominated by its
 counts. Uniform Dirichlet, BDeu and K2 are available. An unknown value in a training row
@@ -77,8 +79,10 @@ from bvr_nodes.core.tactics.tactic_tables import (
     MANEUVER_NODE,
     RUNTIME_SUFFIX,
     STATES,
+    LAYOUTS,
     VARIABLES,
     Evidence,
+    check_layout,
     SoftEvidence,
     TacticTables,
     read_metadata,
@@ -111,12 +115,13 @@ class PriorConfig:
     | equivalent_sample_size | 10.0 | total α per CPD (``BDeu``) |
 
     - ``backoff``: a Dirichlet whose pseudo counts in each Maneuver column are
-      ``backoff_weight`` × a naive-Bayes prediction of that column from the same data
-      (empirical Bayes); a column seen n times is then n / (n + 1) data.
+      ``backoff_weight`` × a prediction of that column from the same data (empirical Bayes):
+      the labels of the same nine paper parents pooled over C where the data shows them, else
+      naive Bayes (:func:`backoff_columns`); a column seen n times is then n / (n + 1) data.
     - ``dirichlet``: ``pseudo_count`` in every cell; ``BDeu``: ``equivalent_sample_size``
       spread uniformly over the cells of a CPD; ``K2``: 1 in every cell.
 
-    Why ``backoff`` is the default: of the 1728 parent configurations of Maneuver a dataset
+    Why ``backoff`` is the default: of the 3456 parent configurations of Maneuver a dataset
     shows a few hundred; with a uniform prior an unseen one is a uniform column whose argmax is
     arbitrary (e.g. a missile warning in an unseen combination would not mean Tail Escape).
     The naive-Bayes pseudo counts make such a column fall back to what each parent says on its
@@ -134,9 +139,9 @@ class PriorConfig:
         return from_dict(cls, dict(data))
 
 
-def network_structure() -> DiscreteBayesianNetwork:
+def network_structure(variables: Sequence[str] = VARIABLES) -> DiscreteBayesianNetwork:
     """The empty head-to-head network: every situation variable → Maneuver."""
-    model = DiscreteBayesianNetwork([(v, MANEUVER_NODE) for v in VARIABLES])
+    model = DiscreteBayesianNetwork([(v, MANEUVER_NODE) for v in check_layout(variables)])
     return model
 
 
@@ -146,13 +151,14 @@ def evidence_rows(situations: Sequence[Situation]) -> list[dict[str, str | None]
 
 
 def _training_frame(rows: Sequence[Mapping[str, str | None]], labels: Sequence[str],
-                    rng: np.random.Generator) -> pd.DataFrame:
+                    rng: np.random.Generator,
+                    variables: Sequence[str] = VARIABLES) -> pd.DataFrame:
     if len(rows) != len(labels):
         raise ValueError(f"{len(rows)} evidence rows but {len(labels)} labels")
     if not rows:
         raise ValueError("cannot fit a network on no data")
     columns: dict[str, np.ndarray] = {}
-    for v in VARIABLES:
+    for v in variables:
         states = STATES[v]
         col = np.array([r.get(v) for r in rows], dtype=object)
         missing = np.array([x is None or (isinstance(x, float) and math.isnan(x)) for x in col])
@@ -171,14 +177,14 @@ def _training_frame(rows: Sequence[Mapping[str, str | None]], labels: Sequence[s
 def naive_bayes_columns(data: pd.DataFrame, alpha: float = 1.0) -> np.ndarray:
     """P_NB(Maneuver | parents) for every parent configuration, Laplace-smoothed by ``alpha``.
 
-    Returned in pgmpy's column layout of the Maneuver CPD: shape (6, 1728), parents in sorted
+    Returned in pgmpy's column layout of the Maneuver CPD: shape (6, 3456) (6, 1728 without C), parents in sorted
     order (as pgmpy's estimator orders them), the last parent varying fastest.
     """
     y = data[MANEUVER_NODE].map({m: i for i, m in enumerate(MANEUVER_NAMES)}).to_numpy()
     n_m = len(MANEUVER_NAMES)
     class_counts = np.bincount(y, minlength=n_m).astype(float)
     log_p = np.log(class_counts + alpha) - np.log(class_counts.sum() + n_m * alpha)
-    parents = sorted(VARIABLES)
+    parents = sorted(v for v in data.columns if v != MANEUVER_NODE)
     grid = log_p.reshape((n_m,) + (1,) * len(parents))
     for axis, v in enumerate(parents):
         k = len(STATES[v])
@@ -194,21 +200,54 @@ def naive_bayes_columns(data: pd.DataFrame, alpha: float = 1.0) -> np.ndarray:
     return grid.reshape(n_m, -1)
 
 
+def backoff_columns(data: pd.DataFrame, alpha: float = 1.0) -> np.ndarray:
+    """The ``backoff`` prior's columns (:class:`PriorConfig`), layout of
+    :func:`naive_bayes_columns`: where the data shows the column's nine paper parents with
+    either value of C, their pooled label frequencies; elsewhere the naive-Bayes prediction.
+
+    Why C is pooled first: C is nearly a label on its own (no contact means the directional
+    attack), so a naive-Bayes guess for a column the data never showed, a missile warning
+    before any contact, would say "break through" where the same nine states with contact say
+    "tail escape"; the paper's nine decide such a column as they did before C existed.
+    """
+    columns = naive_bayes_columns(data, alpha)
+    parents = sorted(v for v in data.columns if v != MANEUVER_NODE)
+    if "C" not in parents:
+        return columns
+    n_m = len(MANEUVER_NAMES)
+    shape = tuple(len(STATES[v]) for v in parents)
+    y = data[MANEUVER_NODE].map({m: i for i, m in enumerate(MANEUVER_NAMES)}).to_numpy()
+    cell = np.ravel_multi_index(
+        [data[v].map({st: i for i, st in enumerate(STATES[v])}).to_numpy() for v in parents],
+        shape)
+    counts = np.zeros((n_m, int(np.prod(shape))))
+    np.add.at(counts, (y, cell), 1.0)
+    pooled = counts.reshape(n_m, *shape).sum(axis=1 + parents.index("C"), keepdims=True)
+    pooled = np.broadcast_to(pooled, (n_m, *shape)).reshape(n_m, -1)
+    total = pooled.sum(axis=0)
+    seen = total > 0.0
+    columns[:, seen] = pooled[:, seen] / total[seen]
+    return columns
+
+
 def fit_network(rows: Sequence[Mapping[str, str | None]], labels: Sequence[str],
-                prior: PriorConfig | None = None, seed: int = 0) -> DiscreteBayesianNetwork:
+                prior: PriorConfig | None = None, seed: int = 0,
+                variables: Sequence[str] = VARIABLES) -> DiscreteBayesianNetwork:
     """Fit the head-to-head network by Bayesian estimation with a Dirichlet prior.
 
     ``rows``: network variable → hard state (``None`` = unknown, imputed uniformly at random
-    with ``seed``); ``labels``: maneuver names. Every state of every variable exists in the
-    fitted CPDs whether or not the data shows it.
+    with ``seed``); ``labels``: maneuver names; ``variables``: the parents (one of
+    :data:`~bvr_nodes.core.tactics.tactic_tables.LAYOUTS`; the paper's nine leave C out).
+    Every state of every variable exists in the fitted CPDs whether or not the data shows it.
     """
     prior = prior or PriorConfig()
-    data = _training_frame(rows, labels, np.random.default_rng(seed))
-    state_names = {v: list(s) for v, s in STATES.items()}
+    variables = check_layout(variables)
+    data = _training_frame(rows, labels, np.random.default_rng(seed), variables)
+    state_names = {v: list(STATES[v]) for v in (*variables, MANEUVER_NODE)}
     if prior.prior_type == "backoff":
         pseudo: dict[str, np.ndarray] = {
-            v: np.full((len(STATES[v]), 1), prior.pseudo_count) for v in VARIABLES}
-        pseudo[MANEUVER_NODE] = prior.backoff_weight * naive_bayes_columns(data)
+            v: np.full((len(STATES[v]), 1), prior.pseudo_count) for v in variables}
+        pseudo[MANEUVER_NODE] = prior.backoff_weight * backoff_columns(data)
         estimator = DiscreteBayesianEstimator(
             state_names=state_names, prior_type="dirichlet", pseudo_counts=pseudo)
     else:
@@ -218,7 +257,7 @@ def fit_network(rows: Sequence[Mapping[str, str | None]], labels: Sequence[str],
             pseudo_counts=prior.pseudo_count if prior.prior_type == "dirichlet" else None,
             equivalent_sample_size=prior.equivalent_sample_size,
         )
-    model = network_structure()
+    model = network_structure(variables)
     model.fit(data, estimator=estimator)
     model.check_model()
     return model
@@ -237,10 +276,11 @@ class TacticSelector:
 
     def __init__(self, model: DiscreteBayesianNetwork, metadata: Mapping[str, Any] | None = None):
         self.model = model
+        self.variables = tuple(v for v in VARIABLES if v in set(model.nodes()))
         self._check_structure()
         # The runtime form owns the fast path; sharing its metadata dict keeps updates (e.g.
         # the training figures) in what save() writes to every artifact.
-        self.tables = TacticTables(*self._cache_tables(), metadata)
+        self.tables = TacticTables(*self._cache_tables(), metadata, variables=self.variables)
         self.metadata: dict[str, Any] = self.tables.metadata
         self._ve = VariableElimination(model)
 
@@ -249,23 +289,25 @@ class TacticSelector:
     @classmethod
     def fit(cls, rows: Sequence[Mapping[str, str | None]], labels: Sequence[str],
             prior: PriorConfig | None = None, seed: int = 0,
-            metadata: Mapping[str, Any] | None = None) -> TacticSelector:
+            metadata: Mapping[str, Any] | None = None,
+            variables: Sequence[str] = VARIABLES) -> TacticSelector:
         """Fit (see :func:`fit_network`) and record data size and prior in the metadata."""
         prior = prior or PriorConfig()
-        model = fit_network(rows, labels, prior, seed)
+        model = fit_network(rows, labels, prior, seed, variables)
         meta = {"data_size": len(rows), "prior": asdict(prior), "seed": seed,
                 **dict(metadata or {})}
         return cls(model, meta)
 
     def _check_structure(self) -> None:
-        want_edges = {(v, MANEUVER_NODE) for v in VARIABLES}
-        if set(self.model.nodes()) != set(VARIABLES) | {MANEUVER_NODE} \
+        want_edges = {(v, MANEUVER_NODE) for v in self.variables}
+        if self.variables not in LAYOUTS \
+                or set(self.model.nodes()) != set(self.variables) | {MANEUVER_NODE} \
                 or set(self.model.edges()) != want_edges:
             raise ValueError(
                 f"not the head-to-head tactic network: nodes {sorted(self.model.nodes())}, "
                 f"edges {sorted(self.model.edges())}")
         self.model.check_model()
-        for v in (*VARIABLES, MANEUVER_NODE):
+        for v in (*self.variables, MANEUVER_NODE):
             have = set(self.model.get_cpds(v).state_names[v])
             if have != set(STATES[v]):
                 raise ValueError(f"variable {v}: states {sorted(have)}, expected {STATES[v]}")
@@ -277,10 +319,10 @@ class TacticSelector:
         for axis, var in enumerate(order):
             values = _reorder(values, cpd.state_names[var], STATES[var], axis)
         # Canonical layout: VARIABLES axes in order, Maneuver last.
-        perm = [order.index(v) for v in VARIABLES] + [0]
+        perm = [order.index(v) for v in self.variables] + [0]
         table = np.ascontiguousarray(values.transpose(perm))
         priors = []
-        for v in VARIABLES:
+        for v in self.variables:
             root = self.model.get_cpds(v)
             p = _reorder(np.asarray(root.values, dtype=float).reshape(-1),
                          root.state_names[v], STATES[v], 0)
@@ -306,7 +348,8 @@ class TacticSelector:
 
     def posterior_ve(self, evidence: Evidence, virtual: SoftEvidence | None = None) -> np.ndarray:
         """Same posterior by pgmpy ``VariableElimination`` (the reference; ~ms per query)."""
-        hard = {v: s for v, s in evidence.items() if s is not None}
+        hard = {v: s for v, s in evidence.items() if s is not None and v in self.variables}
+        virtual = {v: mu for v, mu in (virtual or {}).items() if v in self.variables}
         if virtual:
             cpds = [TabularCPD(v, len(STATES[v]),
                                [[float(mu.get(s, 0.0))] for s in STATES[v]],
@@ -366,9 +409,9 @@ class TacticSelector:
             "format": METADATA_FORMAT,
             "version": METADATA_VERSION,
             "pgmpy": PGMPY_VERSION,
-            "variables": list(VARIABLES),
-            "states": {v: list(s) for v, s in STATES.items()},
-            "fuzzy": fuzzy.parameters(),
+            "variables": list(self.variables),
+            "states": {v: list(STATES[v]) for v in (*self.variables, MANEUVER_NODE)},
+            "fuzzy": {v: p for v, p in fuzzy.parameters().items() if v in self.variables},
             **self.metadata,
         }
 

@@ -3,7 +3,7 @@
 It labels the expert dataset the Bayesian network learns from, and it flies the opponent. The
 rules read the situation through the *fuzzy hard states* (:mod:`bvr_nodes.core.sensing.fuzzy`), i.e.
 their thresholds are the membership crossover points: 40 km of range, 1000 m of height. So the
-policy is a function of the network's nine parent variables and the head-to-head network can
+policy is a function of the network's parent variables and the head-to-head network can
 represent it exactly — what the network cannot see (missiles left, time) the rules do not use.
 
 First matching rule wins:
@@ -16,7 +16,8 @@ First matching rule wins:
 | 4 | L = Y | weapon_launch |
 | 5 | S = Y and (S_D = L or S_H = P) | climbing_expansion |
 | 6 | S = Y | s_maneuver (about T_az) |
-| 7 | otherwise (no track) | s_maneuver (about P_az) |
+| 7 | C = N (no track, no live contact yet: the start, or after a kill) | directional_attack |
+| 8 | otherwise (no track, contact lost) | s_maneuver (about T_last, else P_az) |
 
 Why, rule by rule:
 
@@ -28,8 +29,11 @@ Why, rule by rule:
    missile's envelope ("climb and close on a track").
 6. Near track, same height or below, but no shot (out of missiles, or a poor aspect):
    weave about T_az, closing while denying the opponent a stable shot.
-7. No track: search; the S pattern about P_az sweeps a wider radar sector while it advances
-   to the penetration point (so at the start of an engagement it heads for the point).
+7. No opponent met yet, or the one met is down: break through toward the penetration point
+   at cruise speed (the paper's Fig 15: "directional breakthrough" at the start and again
+   after the kill).
+8. A track was held and lost: search; the S pattern about the last track bearing (then P_az)
+   sweeps a wider radar sector while it advances.
 
 S_A and S_V are left out on purpose: these are the hand rules of a pilot who does not weigh
 aspect (S_A, the angle advantage) or a speed difference, the baseline the learned teacher
@@ -57,7 +61,8 @@ RULES: tuple[tuple[int, Maneuver, str], ...] = (
     (4, Maneuver.WEAPON_LAUNCH, "inside the launch envelope"),
     (5, Maneuver.CLIMBING_EXPANSION, "far track or target above: climb and close"),
     (6, Maneuver.S_MANEUVER, "near track, no shot: weave toward the target"),
-    (7, Maneuver.S_MANEUVER, "no track: search toward the penetration point"),
+    (7, Maneuver.DIRECTIONAL_ATTACK, "no contact yet, or the opponent down: break through"),
+    (8, Maneuver.S_MANEUVER, "contact lost: search"),
 )
 
 
@@ -75,7 +80,9 @@ def rule_from_states(states: Mapping[str, str | None]) -> int:
         if states.get("S_D") != "S" or states.get("S_H") == "P":
             return 5
         return 6
-    return 7
+    if states.get("C") == fuzzy.NO:
+        return 7
+    return 8
 
 
 def maneuver_from_states(states: Mapping[str, str | None]) -> Maneuver:
@@ -92,9 +99,11 @@ def synthetic_situation(rng: np.random.Generator) -> Situation:
     """A random situation covering every rule, for tests and benchmarks (not the real dataset).
 
     Scores are drawn uniformly over their useful span (each covers every fuzzy set); a third of
-    the draws have no radar track (scores NaN, no launch cue, as the sensors would report).
+    the draws have no radar track (scores NaN, no launch cue, as the sensors would report), and
+    half of those no contact either (unless a missile is under support).
     """
     track = bool(rng.random() < 2.0 / 3.0)
+    guiding = bool(rng.random() < (0.2 if track else 0.05))
     nan = math.nan
     s_a = float(rng.uniform(-1.0, 1.0)) if track else nan
     s_h = float(rng.uniform(-0.35, 0.35)) if track else nan
@@ -104,8 +113,10 @@ def synthetic_situation(rng: np.random.Generator) -> Situation:
         delta_d_m=s_d * 100_000.0, delta_h_m=s_h * 10_000.0, s_d=s_d, s_h=s_h, s_v=s_v, s_a=s_a,
         w_missile_warning=bool(rng.random() < 0.2),
         s_radar_track=track,
-        g_datalink_guidance=bool(rng.random() < (0.2 if track else 0.05)),
+        g_datalink_guidance=guiding,
         f_inside_area=bool(rng.random() < 0.9),
         l_launch_cue=bool(track and rng.random() < 0.25),
+        # A missile under support was fired at a track: contact (the sensors' memory).
+        c_contact=bool(track or guiding or rng.random() < 0.5),
         delta_phi_rad=s_a * math.pi,
     )

@@ -1,7 +1,9 @@
 """Runtime form of the fitted tactic network: numpy tables and the exact posterior, no pgmpy.
 
 The head-to-head network of :mod:`bvr_nodes.core.tactics.bayes` is fully described by two things: the
-Maneuver CPD and the priors of its nine independent root parents. :class:`TacticTables` holds
+Maneuver CPD and the priors of its independent root parents (the ten of :data:`VARIABLES`, or
+the paper's nine of a network fitted before the contact parent C existed: :data:`LAYOUTS`;
+evidence on a variable the network lacks is ignored). :class:`TacticTables` holds
 exactly those and computes P(Maneuver | evidence) from them; this is what ``tactics_node`` and
 the in-process runner decide with, so neither imports pgmpy or pandas (~410 MB RSS and ~3.6 s
 of import per process). :class:`~bvr_nodes.core.tactics.bayes.TacticSelector` (fitting, pgmpy
@@ -9,8 +11,8 @@ of import per process). :class:`~bvr_nodes.core.tactics.bayes.TacticSelector` (f
 
 | array | shape | meaning |
 | --- | --- | --- |
-| ``table`` | (3, 3, 3, 2, 2, 2, 2, 2, 2, 6) | P(Maneuver given x): :data:`VARIABLES` axes in order, Maneuver last, states in :data:`STATES` order; every column (last axis) sums to 1 |
-| ``priors`` | nine vectors | P(x_i) of each root, :data:`STATES` order, each sums to 1 |
+| ``table`` | (3, 3, 3, 2, 2, 2, 2, 2, 2, 2, 6) | P(Maneuver given x): the network's variables' axes in :data:`VARIABLES` order, Maneuver last, states in :data:`STATES` order; every column (last axis) sums to 1 |
+| ``priors`` | one vector per parent | P(x_i) of each root, :data:`STATES` order, each sums to 1 |
 
 Posterior (the parents are independent roots and Maneuver their only child):
 P(M | e) = Σ_x Π_i q_i(x_i) · P(M | x), with q_i the one-hot state of a hard parent, its prior
@@ -24,7 +26,7 @@ File ``<stem>.npz`` (``np.savez``, no pickle), written by
 | key | content |
 | --- | --- |
 | ``format``, ``version`` | :data:`RUNTIME_FORMAT`, :data:`RUNTIME_VERSION` |
-| ``variables`` | :data:`VARIABLES` |
+| ``variables`` | the network's parents, one of :data:`LAYOUTS` |
 | ``states_<node>`` | the states of each root and of ``Maneuver``, in table order |
 | ``table``, ``prior_<root>`` | the arrays above |
 | ``sha256_bif``, ``sha256_xmlbif`` | hashes of the network files it was written with ('' if none) |
@@ -55,7 +57,25 @@ from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, MANEUVERS, Maneuver
 MANEUVER_NODE = "Maneuver"
 VARIABLES = fuzzy.VARIABLES
 STATES: dict[str, tuple[str, ...]] = {**fuzzy.STATES, MANEUVER_NODE: MANEUVER_NAMES}
-TABLE_SHAPE: tuple[int, ...] = tuple(len(STATES[v]) for v in (*VARIABLES, MANEUVER_NODE))
+#: Parent sets a network may have: all ten, or the paper's nine (fitted before C existed).
+LAYOUTS: tuple[tuple[str, ...], ...] = (VARIABLES, fuzzy.PAPER_VARIABLES)
+
+
+def table_shape(variables: Sequence[str] = VARIABLES) -> tuple[int, ...]:
+    """Shape of the Maneuver CPD over ``variables`` (Maneuver last)."""
+    return tuple(len(STATES[v]) for v in (*variables, MANEUVER_NODE))
+
+
+def check_layout(variables: Sequence[str]) -> tuple[str, ...]:
+    """``variables`` as a tuple if it is one of :data:`LAYOUTS`, else ``ValueError``."""
+    variables = tuple(variables)
+    if variables not in LAYOUTS:
+        raise ValueError(f"variables {list(variables)}, expected {list(VARIABLES)} "
+                         f"(or the paper's nine, {list(fuzzy.PAPER_VARIABLES)})")
+    return variables
+
+
+TABLE_SHAPE: tuple[int, ...] = table_shape()
 RUNTIME_FORMAT = "bvr_nodes.tactic_tables"
 RUNTIME_VERSION = 1
 RUNTIME_SUFFIX = ".npz"
@@ -128,7 +148,12 @@ def read_metadata(meta_path: str | Path) -> dict[str, Any]:
         raise ValueError(f"{meta_path}: cannot read the metadata ({exc})") from exc
     if not isinstance(metadata, dict):  # a bad file, like the rest: callers catch ValueError
         raise ValueError(f"{meta_path}: the metadata is not a JSON object")  # noqa: TRY004
-    if metadata.get("fuzzy", fuzzy.parameters()) != fuzzy.parameters():
+    current = fuzzy.parameters()
+    fitted = metadata.get("fuzzy", current)
+    # A network of the paper's nine parents records no C partition: compare what it has.
+    if not isinstance(fitted, dict) or not set(fitted) <= set(current) \
+            or not set(fuzzy.PAPER_VARIABLES) <= set(fitted) \
+            or any(fitted[v] != current[v] for v in fitted):
         raise ValueError(f"{meta_path}: the network was fitted with other fuzzy "
                          f"parameters than this code uses")
     for key in DERIVED_METADATA_KEYS:
@@ -146,9 +171,10 @@ class TacticTables:
 
     | argument | meaning |
     | --- | --- |
-    | table | Maneuver CPD, shape :data:`TABLE_SHAPE`, VARIABLES axes then Maneuver |
-    | priors | one prior vector per root, :data:`VARIABLES` order |
+    | table | Maneuver CPD, shape :func:`table_shape` of ``variables``, their axes then Maneuver |
+    | priors | one prior vector per root, ``variables`` order |
     | metadata | the fit's metadata (data size, prior, accuracy, …) |
+    | variables | the network's parents, one of :data:`LAYOUTS` (default all ten) |
 
     A wrong shape, a non-finite or negative entry, or a column / prior not summing to 1 raises
     ``ValueError`` saying which. Ties in the argmax go to the first maneuver in
@@ -156,15 +182,18 @@ class TacticTables:
     """
 
     def __init__(self, table: np.ndarray, priors: Sequence[np.ndarray],
-                 metadata: Mapping[str, Any] | None = None) -> None:
+                 metadata: Mapping[str, Any] | None = None,
+                 variables: Sequence[str] = VARIABLES) -> None:
+        self.variables = check_layout(variables)
         table = np.ascontiguousarray(table, dtype=float)
-        if table.shape != TABLE_SHAPE:
-            raise ValueError(f"table: shape {table.shape}, expected {TABLE_SHAPE}")
+        shape = table_shape(self.variables)
+        if table.shape != shape:
+            raise ValueError(f"table: shape {table.shape}, expected {shape}")
         _check_distribution("table", table, axis=-1)
-        if len(priors) != len(VARIABLES):
-            raise ValueError(f"priors: {len(priors)} vectors, expected {len(VARIABLES)}")
+        if len(priors) != len(self.variables):
+            raise ValueError(f"priors: {len(priors)} vectors, expected {len(self.variables)}")
         checked = []
-        for v, p in zip(VARIABLES, priors):
+        for v, p in zip(self.variables, priors):
             p = np.asarray(p, dtype=float)
             if p.shape != (len(STATES[v]),):
                 raise ValueError(f"prior of {v}: shape {p.shape}, expected ({len(STATES[v])},)")
@@ -173,7 +202,7 @@ class TacticTables:
         self.table = table
         self.priors = checked
         self.metadata: dict[str, Any] = dict(metadata or {})
-        self._index = {v: {s: i for i, s in enumerate(STATES[v])} for v in VARIABLES}
+        self._index = {v: {s: i for i, s in enumerate(STATES[v])} for v in self.variables}
 
     # -- inference ---------------------------------------------------------------------------
 
@@ -181,11 +210,12 @@ class TacticTables:
                         virtual: SoftEvidence | None = None) -> np.ndarray:
         """Exact P(Maneuver | evidence); array in :data:`MANEUVER_NAMES` order.
 
-        A variable absent from both mappings is summed out over its prior.
+        A variable absent from both mappings is summed out over its prior; evidence on a
+        variable that is not a parent of this network is ignored.
         """
         index: list[int | slice] = []
         weights: list[np.ndarray] = []
-        for i, v in enumerate(VARIABLES):
+        for i, v in enumerate(self.variables):
             s = evidence.get(v)
             if s is not None:
                 try:
@@ -236,9 +266,9 @@ class TacticTables:
         sources = sources or {}
         arrays: dict[str, np.ndarray] = {
             "format": np.array(RUNTIME_FORMAT), "version": np.array(RUNTIME_VERSION),
-            "variables": np.array(VARIABLES), "table": self.table,
-            **{f"states_{v}": np.array(STATES[v]) for v in (*VARIABLES, MANEUVER_NODE)},
-            **{f"prior_{v}": p for v, p in zip(VARIABLES, self.priors)},
+            "variables": np.array(self.variables), "table": self.table,
+            **{f"states_{v}": np.array(STATES[v]) for v in (*self.variables, MANEUVER_NODE)},
+            **{f"prior_{v}": p for v, p in zip(self.variables, self.priors)},
             **{f"sha256_{k}": np.array(file_sha256(sources[k]) if k in sources else "")
                for k in ("bif", "xmlbif")},
         }
@@ -269,10 +299,10 @@ class TacticTables:
         except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise ValueError(f"{npz}: cannot read the runtime tables ({exc})") from exc
         try:
-            table, priors = _unpack(arrays)
+            table, priors, variables = _unpack(arrays)
             if path != npz:
                 _check_source(arrays, path)
-            tables = cls(table, priors)
+            tables = cls(table, priors, variables=variables)
         except ValueError as exc:
             raise ValueError(f"{npz}: {exc}") from exc
         tables.metadata = read_metadata(npz.with_suffix(".json"))
@@ -300,26 +330,28 @@ def _string(arrays: Mapping[str, np.ndarray], key: str) -> str:
     return str(a[()])
 
 
-def _unpack(arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Check the file's format, variables and states; returns (table, priors)."""
+def _unpack(arrays: Mapping[str, np.ndarray]
+            ) -> tuple[np.ndarray, list[np.ndarray], tuple[str, ...]]:
+    """Check the file's format, variables and states; returns (table, priors, variables)."""
     if _string(arrays, "format") != RUNTIME_FORMAT:
         raise ValueError(f"format {_string(arrays, 'format')!r}, expected {RUNTIME_FORMAT!r}")
     version = arrays.get("version")
     if version is None or version.shape != () or int(version) != RUNTIME_VERSION:
         raise ValueError(f"version {version}, expected {RUNTIME_VERSION}")
-    if arrays.get("variables") is None or arrays["variables"].tolist() != list(VARIABLES):
+    if arrays.get("variables") is None or arrays["variables"].ndim != 1:
         raise ValueError(f"variables {arrays.get('variables')}, expected {list(VARIABLES)}")
-    for v in (*VARIABLES, MANEUVER_NODE):
+    variables = check_layout(arrays["variables"].tolist())
+    for v in (*variables, MANEUVER_NODE):
         have = arrays.get(f"states_{v}")
         if have is None or have.tolist() != list(STATES[v]):
             raise ValueError(f"variable {v}: states {have}, expected {list(STATES[v])}")
-    missing = [k for k in ("table", *(f"prior_{v}" for v in VARIABLES)) if k not in arrays]
+    missing = [k for k in ("table", *(f"prior_{v}" for v in variables)) if k not in arrays]
     if missing:
         raise ValueError(f"no {missing} entries")
-    for k in ("table", *(f"prior_{v}" for v in VARIABLES)):
+    for k in ("table", *(f"prior_{v}" for v in variables)):
         if arrays[k].dtype.kind != "f":
             raise ValueError(f"{k!r}: dtype {arrays[k].dtype}, expected float")
-    return arrays["table"], [arrays[f"prior_{v}"] for v in VARIABLES]
+    return arrays["table"], [arrays[f"prior_{v}"] for v in variables], variables
 
 
 def _check_source(arrays: Mapping[str, np.ndarray], network: Path) -> None:

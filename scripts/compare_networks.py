@@ -1,6 +1,6 @@
 """Where two tactics networks choose differently, and how often a dataset visits those places.
 
-Prints the full configurations (all nine states known) whose argmax maneuver differs, how many
+Prints the full configurations (all states of both networks known) whose argmax maneuver differs, how many
 of them have a radar track, the no-track configurations (binaries only) that differ, and, for
 ``--dataset``, how many of its train rows fall in a differing configuration (docs/tactics.md,
 "Session 9").

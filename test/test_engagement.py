@@ -183,3 +183,23 @@ def test_same_seed_same_engagement():
     world.reset()
     assert world.events == [] and world.outcome is None and world.bank.n == 0
     assert world.missiles_left == {"red": 4, "blue": 4}
+
+
+def test_contact_is_the_radars_memory_until_an_own_missile_hits():
+    # Beyond radar range (80 km): no contact at the start.
+    far = World(two_ship(90000.0))
+    assert not far.sensor_report("red").radar_track and not far.sensor_report("red").contact
+    # Head-on at 35 km: tracked, so in contact; it stays after the track is lost (red turns
+    # away from blue) ...
+    world = World(two_ship(35000.0))
+    assert world.sensor_report("red").contact and world.sensor_report("blue").contact
+    away = {"red": lambda w: hold_command(w.states["red"], math.radians(270.0), ALT_M, 265.0),
+            "blue": lambda w: hold_command(w.states["blue"], math.radians(90.0), ALT_M, 265.0)}
+    run(world, 150, commands=lambda w: {n: f(w) for n, f in away.items()})
+    report = world.sensor_report("red")
+    assert not report.radar_track and report.contact
+    # ... and ends when an own missile reports its hit: the opponent is known to be down.
+    world = World(two_ship(30000.0))
+    events = run(world, 400, fire={"red": True})
+    assert [e.detail["target"] for e in events if e.kind == "hit"] == ["blue"]
+    assert not world.sensor_report("red").contact

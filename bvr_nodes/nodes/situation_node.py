@@ -11,7 +11,7 @@ Topics (relative: ``situation_node --ros-args -r __ns:=/red`` assesses red; QoS 
 | --- | --- | --- | --- | --- |
 | ``state`` | sensor_msgs/JointState | in | every step (5 Hz sim) | own AircraftState, every field by name (exact float64) |
 | ``sensors`` | sensor_msgs/JointState | in | every step | own SensorReport by field name (NaN = unknown) |
-| ``situation`` | sensor_msgs/JointState | out | one per (state, sensors) pair with equal stamps | every :class:`~bvr_nodes.core.sensing.situation.Situation` field by name (ΔD, ΔH, φA, φT, VA, VT, S_D, S_H, S_V, S_A, W, S, G, F, L, ...); bools 0/1, unknown NaN; stamped with the pair's stamp, frame ``map`` |
+| ``situation`` | sensor_msgs/JointState | out | one per (state, sensors) pair with equal stamps | every :class:`~bvr_nodes.core.sensing.situation.Situation` field by name (ΔD, ΔH, φA, φT, VA, VT, S_D, S_H, S_V, S_A, W, S, G, F, L, C, ...); bools 0/1, unknown NaN; stamped with the pair's stamp, frame ``map`` |
 
 No parameters. Why ``state`` and not ``odom``: ``assess`` must see the state the in-process
 runner's pilot sees, bit for bit (``test/test_parity.py``); Odometry would give the MSL altitude

@@ -13,7 +13,7 @@ iteration, and fits the paper's network (same structure, Bayesian Dirichlet esti
 | 3 | Q(key, maneuver) = mean return, over rounds; T_i+1(key) = the maneuver of highest Q where it beats T_i(key) by more than ``--z`` standard errors, both seen in ≥ ``--min-rounds`` rounds; elsewhere T_i+1 = T_i |
 | 4 | relabel every sample of all iterations with T_i+1 and fit N_i+1 on them |
 
-The teacher key is the network's nine hard states **plus one thing the network does not see**:
+The teacher key is the network's ten hard states **plus one thing the network does not see**:
 whether the track is inside the no-escape range R_ne of the launch-zone table
 (:func:`~bvr_nodes.core.tactics.doctrines.shot_ranges_m`). The teacher can therefore learn to
 hold its fire until R_ne, and the network's posterior for a configuration is a real
@@ -362,7 +362,7 @@ def teacher_label(teacher: Mapping[str, str], key: str) -> str:
 
 
 def parent_overrides(teacher: Mapping[str, str]) -> dict[str, str] | None:
-    """The overrides by parent key (the nine states the network sees), or ``None`` where a
+    """The overrides by parent key (the ten states the network sees), or ``None`` where a
     key's maneuver depends on the R_ne flag (both flag values must be overridden alike)."""
     out: dict[str, str] = {}
     for key in teacher:

@@ -3,7 +3,7 @@
 The two earlier teachers score a *single deviation*: the outcome teacher
 (``bvr-improve-tactics``) by returns across different rounds, the rollout teacher
 (``bvr-rollout-teacher``) by a forced branch in the same round. Session 9 measured why neither
-paid: a key's situations are aliased (the nine fuzzy states are not the whole state), so a
+paid: a key's situations are aliased (the ten fuzzy states are not the whole state), so a
 deviation that helps once changes where a policy that takes it *every time* goes (the rollout
 override made the AI spend 0.69 of its time in the key instead of 0.13 and lose the round).
 This teacher evaluates the policy it proposes, in paired rounds.
@@ -16,7 +16,7 @@ that met it are flown again, and the comparison is exact pairwise.
 | --- | --- |
 | 0 | policy π₀ = the ``--start`` network (fitted to the expert); teacher T₀ = no override |
 | 1 | fly the **selection** rounds (``--games`` geometries from ``--seed`` per training opponent, each in both colours) and the **confirmation** rounds (the same from ``--confirm-seed``) with π_i |
-| 2 | candidate keys: the ``--keys`` parent keys (the nine hard states the network sees) where the learner spent the most time in selection rounds it did not win, not tried before |
+| 2 | candidate keys: the ``--keys`` parent keys (the ten hard states the network sees) where the learner spent the most time in selection rounds it did not win, not tried before |
 | 3 | per candidate key k and each maneuver m it does not fly: π_i with k → m, flown on the selection rounds that met k; Δ = mean over *all* selection rounds of (score' − score), score = +1 won / 0 draw / −1 lost, and its paired standard error. Flown on the first half of the geometries first; only a candidate with Δ > 0 there is flown on the second half |
 | 4 | the best Δ above ``--z`` standard errors (and, with ``--worst-z``, not worse against any opponent) is flown on the confirmation rounds that met k; it is kept if its Δ there exceeds ``--z-confirm`` standard errors (and passes ``--worst-z`` there too; else the next best, up to ``--confirm-tries``) |
 | 5 | kept: T_i+1 = T_i + (k → m), π_i+1 = π_i with it, and the rounds that met k are replaced by the candidate's; else π_i+1 = π_i. Repeat from 2 (the next keys by time) for ``--iterations`` |

@@ -23,7 +23,7 @@ flew worse than its start (session 9, docs/tactics.md). ``--fit-dataset DIR`` fi
 relabelled by T as ``bvr-train-tactics --teacher`` does; the rollout's own dataset is still
 written.
 
-The key is :func:`~bvr_nodes.training.improve_tactics.teacher_key`'s (the nine hard states and
+The key is :func:`~bvr_nodes.training.improve_tactics.teacher_key`'s (the ten hard states and
 whether the track is inside R_ne). Outputs (``--out DIR``): ``teacher.json`` (the
 ``bvr-improve-tactics`` format, so ``bvr-train-tactics --teacher`` reads it),
 ``advantages.json`` (per key and maneuver: mean A, its standard error, points), ``dataset/``,

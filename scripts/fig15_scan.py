@@ -5,7 +5,8 @@ runner, as the tournament does, and prints per round which of the paper's phases
 timeline shows, in this order: directional breakthrough before the first track, S-maneuver
 search after a lost track, climbing envelopment on a track, a launch, offset guidance, tail
 escape, a kill by the AI, directional breakthrough after the kill. A round with all eight is
-a candidate for the graph's Fig 15 round (``bvr-engage --random-geometry --seed N``).
+a candidate for the graph's Fig 15 round (``bvr-engage --random-geometry --seed N --fly-on
+60``: the round goes on after its outcome, as the paper's figure does).
 
     .venv/bin/python scripts/fig15_scan.py --seeds 0 60 --opponent expert --network runs/net/tactics.bif
 """
@@ -28,12 +29,14 @@ PHASES = ("breakthrough at start", "search", "climbing", "launch", "offset guida
           "tail escape", "kill", "breakthrough after kill")
 
 
-def phases(seed: int, opponent: str, network: str, max_time_s: float) -> tuple[int, list[str], str]:
+def phases(seed: int, opponent: str, network: str, max_time_s: float,
+           fly_on_s: float) -> tuple[int, list[str], str]:
     """(seed, phases shown, outcome of red) of one round, the AI red."""
     base = load_scenario(share_path("config", "scenario_default.yaml"))
     settings = tournament.Settings(base, max_time_s, network=network, disengage_when_empty=True)
     scenario, _ = random_scenario(base, seed)
-    scenario = dataclasses.replace(scenario, max_time_s=max_time_s)
+    scenario = dataclasses.replace(scenario, max_time_s=max_time_s, rules=dataclasses.replace(
+        scenario.rules, fly_on_s=fly_on_s))
     pilots = {"red": tournament.make_pilot("bayes", scenario, settings),
               "blue": tournament.make_pilot(opponent, scenario, settings)}
     result = run_engagement(scenario, pilots, record=True)
@@ -72,13 +75,16 @@ def main() -> None:
     p.add_argument("--opponent", default="expert")
     p.add_argument("--network", default=model_path("tactics.bif"))
     p.add_argument("--max-time", type=float, default=600.0)
+    p.add_argument("--fly-on", type=float, default=60.0,
+                   help="sim s flown after the outcome (rules.fly_on_s, bvr-engage --fly-on)")
     p.add_argument("--workers", type=int, default=2)
     a = p.parse_args()
     seeds = range(*a.seeds)
     with ProcessPoolExecutor(a.workers) as pool:
         for seed, shown, outcome in pool.map(phases, seeds, [a.opponent] * len(seeds),
                                              [a.network] * len(seeds),
-                                             [a.max_time] * len(seeds)):
+                                             [a.max_time] * len(seeds),
+                                             [a.fly_on] * len(seeds)):
             print(f"seed {seed:4d} red {outcome:5s} {len(shown)}/8: {', '.join(shown)}",
                   flush=True)
 

@@ -203,3 +203,19 @@ def test_contact_is_the_radars_memory_until_an_own_missile_hits():
     events = run(world, 400, fire={"red": True})
     assert [e.detail["target"] for e in events if e.kind == "hit"] == ["blue"]
     assert not world.sensor_report("red").contact
+
+
+def test_fly_on_keeps_the_survivor_flying_after_the_outcome():
+    # The same one-sided kill; with rules.fly_on_s the round goes on 10 s, the outcome stands.
+    ends = {}
+    for fly_on in (0.0, 10.0):
+        world = World(two_ship(30000.0, rules={"fly_on_s": fly_on}))
+        steps = 0
+        while not world.end_reason(4000):
+            world.step(level(world), {"red": True})
+            steps += 1
+        assert world.outcome == {"red": "win", "blue": "loss"}
+        assert [e.kind for e in world.events].count("outcome") == 1
+        ends[fly_on] = (world.outcome_step, steps)
+    assert ends[0.0][1] == ends[0.0][0]
+    assert ends[10.0] == (ends[0.0][0], ends[0.0][0] + 50)

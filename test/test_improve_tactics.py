@@ -21,7 +21,7 @@ from bvr_nodes.training.train_tactics import calibration
 
 # A launch-cue key: track, in R_max, not inside R_ne (the expert launches here).
 LAUNCH = it.teacher_key({"S_A": "Z", "S_H": "Z", "S_V": "Z", "S_D": "S", "W": "N", "S": "Y",
-                         "G": "N", "F": "Y", "L": "Y"}, False)
+                         "G": "N", "F": "Y", "L": "Y", "C": "Y"}, False)
 
 
 def _round(index: int, verdict: str, samples: list[tuple[str, str, float]],
@@ -36,6 +36,21 @@ def test_key_round_trip_and_expert_label():
     assert it.expert_label(LAUNCH) == "weapon_launch"
     no_track = it.teacher_key({v: None for v in fuzzy.VARIABLES}, False)
     assert it.key_states(no_track) == {v: None for v in fuzzy.VARIABLES}
+
+
+def test_a_key_of_the_papers_nine_states_stands_for_both_values_of_c(tmp_path):
+    """Teachers written before the contact parent C existed still load, for C = Y and N."""
+    old = "Z|Z|Z|L|N|Y|N|Y|N"
+    assert it.expand_key(f"{old}|0") == [f"{old}|Y|0", f"{old}|N|0"]
+    assert it.expand_key(old, flagged=False) == [f"{old}|Y", f"{old}|N"]
+    assert it.expand_key(f"{old}|Y|0") == [f"{old}|Y|0"]
+    teacher = tmp_path / "teacher.json"
+    teacher.write_text(json.dumps({"format": it.TEACHER_FORMAT,
+                                   "overrides": {f"{old}|1": "s_maneuver"}}))
+    assert it.load_teacher(teacher) == {f"{old}|Y|1": "s_maneuver", f"{old}|N|1": "s_maneuver"}
+    # Without C the expert reads a key as before C existed (no track: the search).
+    assert it.expert_label("||||N|N|N|Y|N||0") == "s_maneuver"
+    assert it.expert_label("||||N|N|N|Y|N|N|0") == "directional_attack"
 
 
 def test_returns_discount_by_time_to_the_end():

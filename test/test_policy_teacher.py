@@ -15,7 +15,7 @@ from bvr_nodes.training import improve_tactics as it
 from bvr_nodes.training import policy_teacher as pt
 from bvr_nodes.training.dataset import read_rows
 
-NEAR = "P|Z|Z|S|N|Y|N|Y|N"  # a near track behind the target, no shot: the expert weaves
+NEAR = "P|Z|Z|S|N|Y|N|Y|N|Y"  # a near track behind the target, no shot: the expert weaves
 
 
 def _r(verdict: str, samples=(), keys=()) -> dict:
@@ -45,11 +45,11 @@ def test_per_opponent_differences_and_the_worst_served_opponent():
 
 def test_candidates_are_the_keys_of_most_time_in_rounds_not_won():
     s = [(f"{NEAR}|0", "s_maneuver", 1.0, False, {})] * 5
-    s += [("||||N|N|N|Y|N|0", "s_maneuver", 1.0, False, {})] * 3
-    base = [_r("draw", s), _r("win", [("Z|Z|Z|S|N|Y|N|Y|Y|1", "weapon_launch", 1.0, False, {})])]
-    assert pt.time_in_unwon(base) == {NEAR: 5.0, "||||N|N|N|Y|N": 3.0}
+    s += [("||||N|N|N|Y|N|Y|0", "s_maneuver", 1.0, False, {})] * 3
+    base = [_r("draw", s), _r("win", [("Z|Z|Z|S|N|Y|N|Y|Y|Y|1", "weapon_launch", 1.0, False, {})])]
+    assert pt.time_in_unwon(base) == {NEAR: 5.0, "||||N|N|N|Y|N|Y": 3.0}
     assert pt.candidates_of(base, {}, set(), 1) == [(NEAR, 5.0)]
-    assert pt.candidates_of(base, {}, {NEAR}, 3) == [("||||N|N|N|Y|N", 3.0)]
+    assert pt.candidates_of(base, {}, {NEAR}, 3) == [("||||N|N|N|Y|N|Y", 3.0)]
     assert pt.candidates_of(base, {NEAR: "climbing_expansion"}, set(), 3)[0][0] != NEAR
 
 
@@ -86,7 +86,7 @@ def test_an_override_decides_its_key_and_leaves_a_round_that_never_met_it_alone(
     flown = [m for k, m, *_ in changed["samples"] if it.parent_key(k) == key]
     assert flown and set(flown) == {other}
     # A key the round never met: the same round, sample for sample.
-    unmet = "N|P|N|L|Y|Y|Y|N|Y"
+    unmet = "N|P|N|L|Y|Y|Y|N|Y|Y"
     assert unmet not in base["keys_seen"]
     same = it.play(dataclasses.replace(job, overrides=((unmet, "tail_escape"),)))
     assert [s[:3] for s in same["samples"]] == [s[:3] for s in base["samples"]]

@@ -126,6 +126,30 @@ def _nan(saved: dict[str, Path]) -> np.ndarray:
     return table
 
 
+def test_the_shipped_network_breaks_through_before_contact_and_after_a_kill() -> None:
+    """Fig 15's sequence is in the shipped network: with no track, C tells the start of a round
+    and the time after a kill (no live contact: directional attack) from a search for a lost
+    track (S maneuver)."""
+    tables = TacticTables.load(model_path("tactics.bif"))
+    assert tables.variables == VARIABLES
+    none = {"W": "N", "S": "N", "G": "N", "L": "N", "F": "Y"}
+    assert tables.predict({**none, "C": "N"}).value == "directional_attack"
+    assert tables.predict({**none, "C": "Y"}).value == "s_maneuver"
+    # A warning before any contact is still the tail escape (the backoff pools C first).
+    assert tables.predict({**none, "W": "Y", "C": "N"}).value == "tail_escape"
+
+
+def test_a_network_of_the_papers_nine_parents_loads_and_ignores_c() -> None:
+    old = TacticTables.load("docs/teacher_session8/network/network.bif")
+    assert old.variables == VARIABLES[:-1] and old.table.shape[-2] == 2
+    none = {"W": "N", "S": "N", "G": "N", "L": "N", "F": "Y"}
+    for c in ("Y", "N"):
+        np.testing.assert_array_equal(old.posterior_array({**none, "C": c}),
+                                      old.posterior_array(none))
+    assert TacticSelector.load("docs/teacher_session8/network/network.bif").variables \
+        == old.variables
+
+
 @pytest.mark.parametrize(("change", "message"), [
     (lambda s: {"table": _table(s)[..., :5]}, "table: shape"),
     (lambda s: {"table": _table(s).reshape(27, 128, 6)}, "table: shape"),

@@ -91,7 +91,6 @@ from bvr_nodes.core.common.config import ConfigError, Scenario, load_scenario, t
 from bvr_nodes.core.flight.aircraft import AGENT_DT_S, Command
 from bvr_nodes.core.flight.safety import safe_command
 from bvr_nodes.core.simulation.world import Event, World
-from bvr_nodes.core.weapons import engagement
 from bvr_nodes.nodes import convert, ignore_exit_signals, qos, share_path
 
 MODES = ("lockstep", "realtime")
@@ -483,9 +482,7 @@ class SimulatorNode(Node):
 
     def _done(self) -> str:
         """Why the engagement is over (``outcome``, ``max_time``, ``all_down``), or ``""``."""
-        w = self.world
-        return engagement.end_reason(w.outcome, w.outcome_reason, w.step_count, self.max_steps,
-                                     any(w.alive.values()))
+        return self.world.end_reason(self.max_steps)
 
     def run(self) -> str:
         """Step the world until the engagement ends; returns the end reason."""

@@ -44,6 +44,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    "round i uses seed + i")
     p.add_argument("--max-time", type=float, default=None, dest="max_time_s",
                    help="time limit in sim s (default: the scenario's max_time_s)")
+    p.add_argument("--fly-on", type=float, default=None, dest="fly_on_s",
+                   help="sim s the survivors keep flying after the outcome is decided, the "
+                   "outcome standing (rules.fly_on_s; default: the scenario's, 0)")
     p.add_argument("--actor-model", default=default_actor_path(),
                    help="actor state_dict for actor_node (default: shipped php_row.pt); 'pid' "
                    "flies the PID baseline")
@@ -112,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
         for i in range(rounds):
             opts = EngageOptions(
                 scenario=Path(scenario), out=out / f"round_{i:02d}" if rounds > 1 else out,
-                seed=seed0 + i, max_time_s=args.max_time_s, actor_model=args.actor_model,
+                seed=seed0 + i, max_time_s=args.max_time_s, fly_on_s=args.fly_on_s,
+                actor_model=args.actor_model,
                 network=args.network, blue=args.blue, red=args.red,
                 record=not args.no_record,
                 domain_id=args.domain_id, startup_timeout_s=args.startup_timeout_s,

@@ -81,6 +81,7 @@ class EngageOptions:
     | out | output folder of the round |
     | seed | scenario seed of the round (``None``: the scenario's) |
     | max_time_s | time limit (``None``: the scenario's) |
+    | fly_on_s | ``rules.fly_on_s``: flight after the outcome is decided (``None``: the scenario's) |
     | actor_model | ``actor_node`` model_path of the AI seats (``pid``: the PID baseline) |
     | network | tactic network of the ``bayes`` seats |
     | blue | blue seat, one of :data:`SEATS` |
@@ -97,6 +98,7 @@ class EngageOptions:
     out: Path
     seed: int | None = None
     max_time_s: float | None = None
+    fly_on_s: float | None = None
     actor_model: str = dataclasses.field(default_factory=default_actor_path)
     network: str = dataclasses.field(default_factory=lambda: model_path("tactics.bif"))
     blue: str = "expert"
@@ -148,8 +150,9 @@ def seats_of(scenario: dict[str, Any], blue: str, red: str = RED_SEAT) -> dict[s
 
 
 def round_scenario(base: dict[str, Any], seats: dict[str, str], seed: int | None,
-                   max_time_s: float | None, random_geometry: bool = False) -> dict[str, Any]:
-    """The scenario the simulator gets: seed and time limit applied; a human seat makes its
+                   max_time_s: float | None, random_geometry: bool = False,
+                   fly_on_s: float | None = None) -> dict[str, Any]:
+    """The scenario the simulator gets: seed, time limit and ``rules.fly_on_s`` applied; a human seat makes its
     aircraft ``ai: false`` and the run ``realtime`` at ×1. With ``random_geometry`` the
     aircraft start where :func:`~bvr_nodes.core.simulation.geometry.random_aircraft` draws them from
     ``seed`` (the circular area resized to hold them). Validated (``ConfigError``)."""
@@ -160,6 +163,8 @@ def round_scenario(base: dict[str, Any], seats: dict[str, str], seed: int | None
         data["seed"] = int(seed)
     if max_time_s is not None:
         data["max_time_s"] = float(max_time_s)
+    if fly_on_s is not None:
+        data.setdefault("rules", {})["fly_on_s"] = float(fly_on_s)
     if random_geometry:
         if seed is None:
             raise ConfigError("--random-geometry needs a seed (--seed or the scenario's)")

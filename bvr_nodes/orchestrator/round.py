@@ -115,7 +115,8 @@ class Round:
         seats = seats_of(base, self.opts.blue, self.opts.red)
         check_artifacts(seats, self.opts)
         scenario = round_scenario(base, seats, self.opts.seed, self.opts.max_time_s,
-                                  self.opts.random_geometry)
+                                  random_geometry=self.opts.random_geometry,
+                                  fly_on_s=self.opts.fly_on_s)
         nodes = graph_nodes(seats, self.opts.record, self.opts.live)
         try:
             config_dir: Path | None = share_path("config")

@@ -392,6 +392,7 @@ class RulesConfig:
     | area_radius_m | m | operational-area radius (circle) |
     | area_half_east_m, area_half_north_m | m | operational-area half extents (box) |
     | out_of_area_grace_s | s | time outside the area before the aircraft is out of the fight |
+    | fly_on_s | s | the survivors keep flying this long after the outcome is decided (the outcome stands; 0: the round ends with it) |
     """
 
     #: Keys of earlier versions, refused with what replaces them (:func:`from_dict`).
@@ -416,6 +417,9 @@ class RulesConfig:
     area_half_east_m: float = field(default=100000.0, metadata=_range(1000.0, 2000000.0))
     area_half_north_m: float = field(default=100000.0, metadata=_range(1000.0, 2000000.0))
     out_of_area_grace_s: float = field(default=0.0, metadata=_range(0.0, 3600.0))
+    # Rationale: the paper's Fig 15 goes on after the kill (the breakthrough toward the
+    # objective); a tournament round needs no more than its outcome.
+    fly_on_s: float = field(default=0.0, metadata=_range(0.0, 3600.0))
 
 
 @dataclass(frozen=True)

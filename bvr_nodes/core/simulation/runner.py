@@ -52,7 +52,6 @@ from bvr_nodes.core.sensing.situation import Situation, assess
 from bvr_nodes.core.simulation.world import World
 from bvr_nodes.core.tactics.maneuvers import Maneuver, Setpoint
 from bvr_nodes.core.tactics.tactics import NS_PER_S, Decision, Tactician
-from bvr_nodes.core.weapons import engagement
 from bvr_nodes.core.weapons.engagement import ScriptedPilot
 from bvr_nodes.models import default_actor_path
 
@@ -242,8 +241,7 @@ def run_engagement(scenario: Scenario, pilots: dict[str, Pilot | ScriptedPilot],
         observer(world)
     t0 = time.perf_counter()
     while True:
-        reason = engagement.end_reason(world.outcome, world.outcome_reason, world.step_count,
-                                       limit, any(alive.values()))
+        reason = world.end_reason(limit)
         if reason:
             break
         stamp = world.step_count * STEP_NS

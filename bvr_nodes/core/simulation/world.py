@@ -114,6 +114,7 @@ class World:
         self.events: list[Event] = []
         self.outcome: dict[str, str] | None = None
         self.outcome_reason = ""  # engagement.decide_outcome's reason (``timeout``, ...)
+        self.outcome_step = 0  # step_count when the outcome was decided
         self.zones = self._zones(scenario.rules.launch_zones_file)
         self.bank = MissileBank(scenario.weapons, seed=scenario.seed)
         self.step_count = 0
@@ -139,6 +140,7 @@ class World:
         self.step_count = 0
         self.outcome = None
         self.outcome_reason = ""
+        self.outcome_step = 0
         self.bank.clear()
         self.rng = np.random.default_rng(self.scenario.seed)
         self._next_missile_id = 1
@@ -166,6 +168,14 @@ class World:
         return dict(self.states)
 
     # ------------------------------------------------------------------ queries
+    def end_reason(self, max_steps: int) -> str:
+        """Why the engagement is over after ``max_steps`` at most, or ``""``
+        (:func:`~bvr_nodes.core.weapons.engagement.end_reason`, with ``rules.fly_on_s``)."""
+        fly_on = math.ceil(self.scenario.rules.fly_on_s / AGENT_DT_S - 1e-9)
+        return engagement.end_reason(self.outcome, self.outcome_reason, self.step_count,
+                                     max_steps, any(self.alive.values()),
+                                     self.step_count - self.outcome_step, fly_on)
+
     def sensor_report(self, name: str) -> SensorReport:
         """What ``name``'s own sensors know now (computed once per step; see :mod:`sensors`)."""
         return self._reports[name]
@@ -368,5 +378,6 @@ class World:
             return
         self.outcome, reason = decided
         self.outcome_reason = reason
+        self.outcome_step = self.step_count
         out.append(Event(t1, "outcome", "", {"result": dict(self.outcome), "reason": reason,
                                              "status": dict(self.status)}))

@@ -76,15 +76,15 @@ from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.sensing.situation import Situation
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, MANEUVERS, Maneuver
 from bvr_nodes.core.tactics.tactic_tables import (
+    LAYOUTS,
     MANEUVER_NODE,
     RUNTIME_SUFFIX,
     STATES,
-    LAYOUTS,
     VARIABLES,
     Evidence,
-    check_layout,
     SoftEvidence,
     TacticTables,
+    check_layout,
     read_metadata,
 )
 from bvr_nodes.core.tactics.tactic_tables import evidence as _evidence

@@ -39,17 +39,21 @@ OUT_OF_AREA = "out of area"
 
 
 def end_reason(outcome: dict[str, str] | None, outcome_reason: str, steps: int, max_steps: int,
-               anyone_flying: bool) -> str:
+               anyone_flying: bool, steps_since_outcome: int = 0, fly_on_steps: int = 0) -> str:
     """Why an engagement is over, or ``""``: the one rule the simulator node and the runner use.
 
     | reason | when |
     | --- | --- |
     | ``max_time`` | the time limit: ``max_steps`` flown, or an outcome decided by it (``timeout``) |
-    | ``outcome`` | an outcome decided before the time limit (a kill, a crash, an exit) |
+    | ``outcome`` | an outcome decided before the time limit (a kill, a crash, an exit), and ``fly_on_steps`` flown since (``rules.fly_on_s``) while anyone still flies |
     | ``all_down`` | nobody flies and nothing is decided yet |
     """
     if outcome is not None:
-        return "max_time" if "timeout" in outcome_reason else "outcome"
+        if "timeout" in outcome_reason:
+            return "max_time"
+        if steps_since_outcome < fly_on_steps and steps < max_steps and anyone_flying:
+            return ""
+        return "outcome"
     if steps >= max_steps:
         return "max_time"
     if not anyone_flying:

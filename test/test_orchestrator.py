@@ -105,6 +105,12 @@ def test_bad_round_settings_fail_naming_them(tmp_path: Path) -> None:
     base = _default_scenario()
     with pytest.raises(ConfigError, match="max_time_s"):
         orch.round_scenario(base, orch.seats_of(base, "expert"), seed=None, max_time_s=0.0)
+    # --fly-on lands in the scenario's rules; out of range names the key.
+    seats = orch.seats_of(base, "expert")
+    assert orch.round_scenario(base, seats, seed=None, max_time_s=None,
+                               fly_on_s=60.0)["rules"]["fly_on_s"] == 60.0
+    with pytest.raises(ConfigError, match="fly_on_s"):
+        orch.round_scenario(base, seats, seed=None, max_time_s=None, fly_on_s=-1.0)
     with pytest.raises(ConfigError, match="--blue"):
         orch.seats_of(base, "joystick")
     with pytest.raises(ConfigError, match="--actor-model"):

@@ -189,11 +189,12 @@ def build_report(time_s: float, own: AircraftState, track: RadarTrack | None,
                  contact: bool = False) -> SensorReport:
     """Assemble a :class:`SensorReport` from the sensor outputs (NaN where nothing is known);
     ``contact`` is the world's memory (module table), true whenever there is a track."""
-    common = {"contact": contact or track is not None,
+    common = {
         "time_s": time_s, "mwr_warning": math.isfinite(mwr_bearing_rad),
         "missile_bearing_rad": mwr_bearing_rad, "datalink_active": datalink_active,
         "guided_missile_bearing_rad": guided_bearing_rad, "inside_area": inside_area,
-        "launch_cue": launch_cue and track is not None, "missiles_left": missiles_left}
+        "launch_cue": launch_cue and track is not None, "missiles_left": missiles_left,
+        "contact": contact or track is not None}
     if track is None:
         return SensorReport(radar_track=False, **common)
     return SensorReport(

@@ -21,10 +21,10 @@ S_A  S_H  S_V  S_D  W  S  G  F  L  C
 
 Fitting: pgmpy 1.1.2 ``DiscreteBayesianEstimator`` (Bayesian estimation) with a Dirichlet prior
 (:class:`PriorConfig`). The Maneuver CPD has 3³·2·2⁶ = 3456 parent configurations (1728
-without C), most never seen in a dataset; an unseen column is its prior. The default prior is a Dirichlet whose pseudo
-counts follow a naive-Bayes prediction from the same data (total weight 1 per column): an
-unseen column falls back to what the parents say one by one, a seen one is dominated by its
-counts. Uniform Dirichlet, BDeu and K2 are available. An unknown value in a training row
+without C), most never seen in a dataset; an unseen column is its prior. The default prior is
+a Dirichlet whose pseudo counts follow a prediction from the same data (total weight 1 per
+column: the nine paper parents pooled over C, else naive Bayes): an unseen column falls back
+to what the parents say, a seen one is dominated by its counts. Uniform Dirichlet, BDeu and K2 are available. An unknown value in a training row
 (no radar track → no scores) is imputed uniformly at random (seeded): the no-track rows then
 teach the CPD that without a track the choice does not depend on the scores, instead of being
 dropped from the Maneuver CPD as incomplete rows.
@@ -177,8 +177,9 @@ def _training_frame(rows: Sequence[Mapping[str, str | None]], labels: Sequence[s
 def naive_bayes_columns(data: pd.DataFrame, alpha: float = 1.0) -> np.ndarray:
     """P_NB(Maneuver | parents) for every parent configuration, Laplace-smoothed by ``alpha``.
 
-    Returned in pgmpy's column layout of the Maneuver CPD: shape (6, 3456) (6, 1728 without C), parents in sorted
-    order (as pgmpy's estimator orders them), the last parent varying fastest.
+    Returned in pgmpy's column layout of the Maneuver CPD: shape (6, 3456), or (6, 1728)
+    without C; parents in sorted order (as pgmpy's estimator orders them), the last parent
+    varying fastest.
     """
     y = data[MANEUVER_NODE].map({m: i for i, m in enumerate(MANEUVER_NAMES)}).to_numpy()
     n_m = len(MANEUVER_NAMES)

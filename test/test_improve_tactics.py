@@ -228,6 +228,17 @@ def test_train_tactics_records_how_the_network_flies(tmp_path, capsys):
     assert moved > 0
     assert plain_fit["support"][table[one]] == moved + sum(r["expert_maneuver"] == table[one]
                                                            for r in original)
+    # A dataset written before the contact parent C existed fits the paper's nine parents.
+    nine = tmp_path / "nine"
+    nine.mkdir()
+    with open(nine / "dataset.csv", "w", newline="") as fh:
+        names = [c for c in rows[0] if c != "C" and not c.startswith("mu_C_")]
+        writer = csv.DictWriter(fh, fieldnames=names, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    (nine / "dataset.json").write_text((out / "dataset" / "dataset.json").read_text())
+    assert train_tactics.main(["--dataset", str(nine), "--out", str(tmp_path / "h")]) == 0
+    assert TacticTables.load(tmp_path / "h.bif").variables == fuzzy.PAPER_VARIABLES
 
 
 def test_round_cache_is_keyed_on_the_scenario_content(tmp_path, monkeypatch):

@@ -256,10 +256,12 @@ def _sha256(path: Path) -> str:
 
 
 def read_rows(path: str | Path) -> list[dict[str, str]]:
-    """The rows of a dataset CSV (strings; empty = unknown)."""
+    """The rows of a dataset CSV (strings; empty = unknown). The contact columns (C and its
+    degrees) may be missing: a dataset written before C existed (a nine-parent fit)."""
+    optional = {"C", *(f"mu_C_{s}" for s in fuzzy.STATES["C"])}
     with open(path, newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
-        missing = [c for c in COLUMNS if c not in (reader.fieldnames or ())]
+        missing = [c for c in COLUMNS if c not in (reader.fieldnames or ()) and c not in optional]
         if missing:
             raise ValueError(f"{path}: not an expert dataset, columns missing: {missing}")
         return list(reader)

@@ -180,7 +180,8 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
     ``maneuvers``: :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys the network
     is to be flown with (metadata ``maneuvers``, read by the Tactician); ``None``: as the
     dataset's labels were flown (its sidecar's ``tactics.maneuver_config``), else the
-    defaults."""
+    defaults. A dataset without the contact column C (written before C existed) fits the
+    paper's nine parents."""
     dataset_dir = Path(dataset_dir)
     sidecar_path = dataset_dir / "dataset.json"
     try:
@@ -226,8 +227,11 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
     train_ev = [hard_evidence(r) for r in train_rows]
     train_y = [r["expert_maneuver"] for r in train_rows]
     summary = {k: v for k, v in sidecar.items() if k != "per_engagement"}
+    # A dataset written before the contact parent C existed has no C column: its labels never
+    # saw C, so it fits the paper's nine-parent network (which loads and flies as it did).
+    variables = fuzzy.VARIABLES if "C" in train_rows[0] else fuzzy.PAPER_VARIABLES
     selector = TacticSelector.fit(train_ev, train_y, prior, seed, metadata={
-        "dataset": summary, "command": command})
+        "dataset": summary, "command": command}, variables=variables)
     fit_s = time.perf_counter() - t0
 
     test_y = [r["expert_maneuver"] for r in test_rows]

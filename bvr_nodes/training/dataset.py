@@ -197,7 +197,7 @@ def fly(spec: EngagementSpec, controller: str, actor_path: str | None,
             continue
         for name, sit in rec.situations.items():
             row = situation_row(sit)
-            states = {v: (row.get(v) or None) for v in fuzzy.VARIABLES}
+            states = {v: (row[v] or None) for v in fuzzy.VARIABLES}
             rule = expert.rule_from_states(states)
             label = expert.RULES[rule - 1][1].value
             row.update({"engagement": str(spec.engagement), "side": name,

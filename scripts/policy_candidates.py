@@ -19,6 +19,7 @@ import argparse
 import json
 from pathlib import Path
 
+from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 from bvr_nodes.core.tactics.tactic_tables import is_network_file
 from bvr_nodes.training import improve_tactics as it
@@ -47,7 +48,8 @@ def main() -> int:
     a = p.parse_intermixed_args()
     for cand in a.candidates:
         key, _, maneuver = cand.rpartition("=")
-        if len(key.split("|")) not in (9, 10) or maneuver not in MANEUVER_NAMES:
+        if len(key.split("|")) not in (len(fuzzy.VARIABLES), len(fuzzy.PAPER_VARIABLES)) \
+                or maneuver not in MANEUVER_NAMES:
             p.error(f"candidate {cand!r}: expected the ten hard states (or the paper's nine, "
                     f"for both values of C) joined by '|', '=', and one of "
                     f"{', '.join(MANEUVER_NAMES)}")

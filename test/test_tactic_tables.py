@@ -141,7 +141,7 @@ def test_the_shipped_network_breaks_through_before_contact_and_after_a_kill() ->
 
 def test_a_network_of_the_papers_nine_parents_loads_and_ignores_c() -> None:
     old = TacticTables.load("docs/teacher_session8/network/network.bif")
-    assert old.variables == VARIABLES[:-1] and old.table.shape[-2] == 2
+    assert old.variables == VARIABLES[:-1] and old.table.ndim == len(VARIABLES)  # 9 + Maneuver
     none = {"W": "N", "S": "N", "G": "N", "L": "N", "F": "Y"}
     for c in ("Y", "N"):
         np.testing.assert_array_equal(old.posterior_array({**none, "C": c}),

@@ -188,13 +188,13 @@ def build_report(time_s: float, own: AircraftState, track: RadarTrack | None,
                  inside_area: bool, launch_cue: bool, missiles_left: int,
                  contact: bool = False) -> SensorReport:
     """Assemble a :class:`SensorReport` from the sensor outputs (NaN where nothing is known);
-    ``contact`` is the world's memory (module table), true whenever there is a track."""
+    ``contact`` is the world's memory (module table), which a track sets."""
     common = {
         "time_s": time_s, "mwr_warning": math.isfinite(mwr_bearing_rad),
         "missile_bearing_rad": mwr_bearing_rad, "datalink_active": datalink_active,
         "guided_missile_bearing_rad": guided_bearing_rad, "inside_area": inside_area,
         "launch_cue": launch_cue and track is not None, "missiles_left": missiles_left,
-        "contact": contact or track is not None}
+        "contact": contact}
     if track is None:
         return SensorReport(radar_track=False, **common)
     return SensorReport(

@@ -174,6 +174,15 @@ def _training_frame(rows: Sequence[Mapping[str, str | None]], labels: Sequence[s
     return pd.DataFrame(columns)
 
 
+def _codes(data: pd.DataFrame) -> tuple[list[str], np.ndarray, dict[str, np.ndarray]]:
+    """(parents in sorted order, as pgmpy's estimator orders them; label indices; state
+    indices per parent) of a training frame, in :data:`MANEUVER_NAMES` / :data:`STATES` order."""
+    parents = sorted(v for v in data.columns if v != MANEUVER_NODE)
+    y = data[MANEUVER_NODE].map({m: i for i, m in enumerate(MANEUVER_NAMES)}).to_numpy()
+    x = {v: data[v].map({st: i for i, st in enumerate(STATES[v])}).to_numpy() for v in parents}
+    return parents, y, x
+
+
 def naive_bayes_columns(data: pd.DataFrame, alpha: float = 1.0) -> np.ndarray:
     """P_NB(Maneuver | parents) for every parent configuration, Laplace-smoothed by ``alpha``.
 
@@ -181,17 +190,15 @@ def naive_bayes_columns(data: pd.DataFrame, alpha: float = 1.0) -> np.ndarray:
     without C; parents in sorted order (as pgmpy's estimator orders them), the last parent
     varying fastest.
     """
-    y = data[MANEUVER_NODE].map({m: i for i, m in enumerate(MANEUVER_NAMES)}).to_numpy()
+    parents, y, x = _codes(data)
     n_m = len(MANEUVER_NAMES)
     class_counts = np.bincount(y, minlength=n_m).astype(float)
     log_p = np.log(class_counts + alpha) - np.log(class_counts.sum() + n_m * alpha)
-    parents = sorted(v for v in data.columns if v != MANEUVER_NODE)
     grid = log_p.reshape((n_m,) + (1,) * len(parents))
     for axis, v in enumerate(parents):
         k = len(STATES[v])
-        x = data[v].map({st: i for i, st in enumerate(STATES[v])}).to_numpy()
         counts = np.zeros((n_m, k))
-        np.add.at(counts, (y, x), 1.0)
+        np.add.at(counts, (y, x[v]), 1.0)
         log_lik = np.log(counts + alpha) - np.log(class_counts[:, None] + k * alpha)
         shape = [1] * (len(parents) + 1)
         shape[0], shape[axis + 1] = n_m, k
@@ -212,15 +219,12 @@ def backoff_columns(data: pd.DataFrame, alpha: float = 1.0) -> np.ndarray:
     "tail escape"; the paper's nine decide such a column as they did before C existed.
     """
     columns = naive_bayes_columns(data, alpha)
-    parents = sorted(v for v in data.columns if v != MANEUVER_NODE)
+    parents, y, x = _codes(data)
     if "C" not in parents:
         return columns
     n_m = len(MANEUVER_NAMES)
     shape = tuple(len(STATES[v]) for v in parents)
-    y = data[MANEUVER_NODE].map({m: i for i, m in enumerate(MANEUVER_NAMES)}).to_numpy()
-    cell = np.ravel_multi_index(
-        [data[v].map({st: i for i, st in enumerate(STATES[v])}).to_numpy() for v in parents],
-        shape)
+    cell = np.ravel_multi_index([x[v] for v in parents], shape)
     counts = np.zeros((n_m, int(np.prod(shape))))
     np.add.at(counts, (y, cell), 1.0)
     pooled = counts.reshape(n_m, *shape).sum(axis=1 + parents.index("C"), keepdims=True)

@@ -2,7 +2,7 @@
 
 Prints the full configurations (all states of both networks known) whose argmax maneuver differs, how many
 of them have a radar track, the no-track configurations (binaries only) that differ, and, for
-``--dataset``, how many of its train rows fall in a differing configuration (docs/tactics.md,
+``--dataset``, how many of its train rows fall in a differing configuration (docs/tactics_history.md,
 "Session 9").
 
     .venv/bin/python scripts/compare_networks.py bvr_nodes/models/tactics.bif \\

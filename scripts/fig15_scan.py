@@ -19,7 +19,6 @@ from concurrent.futures import ProcessPoolExecutor
 
 from bvr_nodes.analysis import tournament
 from bvr_nodes.core.common.config import load_scenario
-from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.core.simulation.runner import run_engagement
 from bvr_nodes.core.tactics.maneuvers import Maneuver
 from bvr_nodes.models import model_path
@@ -34,9 +33,9 @@ def phases(seed: int, opponent: str, network: str, max_time_s: float,
     """(seed, phases shown, outcome of red) of one round, the AI red."""
     base = load_scenario(share_path("config", "scenario_default.yaml"))
     settings = tournament.Settings(base, max_time_s, network=network, disengage_when_empty=True)
-    scenario, _ = random_scenario(base, seed)
-    scenario = dataclasses.replace(scenario, max_time_s=max_time_s, rules=dataclasses.replace(
-        scenario.rules, fly_on_s=fly_on_s))
+    scenario, _ = tournament.round_start(seed, settings)
+    scenario = dataclasses.replace(scenario, rules=dataclasses.replace(scenario.rules,
+                                                                       fly_on_s=fly_on_s))
     pilots = {"red": tournament.make_pilot("bayes", scenario, settings),
               "blue": tournament.make_pilot(opponent, scenario, settings)}
     result = run_engagement(scenario, pilots, record=True)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Session 7's choice of the AI's maneuver parameters (docs/tactics.md, "Session 7"), by outcome
+# Session 7's choice of the AI's maneuver parameters (docs/tactics_history.md, "Session 7"), by outcome
 # against the training opponents only (expert, aggressive), never the held-out doctrines.
 #   stage 1: 12 candidates, 40 rounds per opponent, geometry seeds 500-519, keep-in off
 #   stage 2: 5 finalists, 100 rounds per opponent, seeds 600-649; suffix -k: keep-in on
@@ -63,7 +63,7 @@ for part in keepin_only:net_k:A firezone_only:net_plain:G; do
     --out "$out/$name" > /dev/null
   echo "$name: $out/$name/table.md"
 done
-# Session 8 (docs/tactics.md, "Session 8"): on session 8's actor and the shipped network, the
+# Session 8 (docs/tactics_history.md, "Session 8"): on session 8's actor and the shipped network, the
 # search's memory of the last track (search_memory_s) and the S maneuver's amplitude, all with
 # the held shot; training opponents only, 100 rounds per opponent on seeds 600-649, the two
 # best confirmed on seeds 700-749. Same criterion as stage 2.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Session 10's choice of pursuit_margin_mps (docs/tactics.md, "Session 10"), by outcome against
+# Session 10's choice of pursuit_margin_mps (docs/tactics_history.md, "Session 10"), by outcome against
 # the training opponents only (expert, aggressive), never the held-out doctrines.
 #   probe: session 8's AI (s8), the S maneuver simply faster (320, 340 m/s) and the margin (20, 40 m/s),
 #          50 rounds against expert on seeds 600-624

@@ -3,7 +3,7 @@
 Reads the ``results.json`` of ``bvr-tournament`` runs (e.g. Experiment 2 on two seed sets) and
 prints, per opponent of ``--seat``: rounds, W / D / L, W − L per round, win rate and engagement
 losses (destroyed) per round with their 95 % intervals (the tournament's own
-``net_score`` / ``wilson``), the rounds in which the seat never fired (docs/tactics.md,
+``net_score`` / ``wilson``), the rounds in which the seat never fired (docs/tactics_history.md,
 "Session 8"), and each outcome by how many missiles the seat fired in it (session 9).
 
     .venv/bin/python scripts/seat_record.py docs/experiment2_session8/shipped \\
@@ -15,11 +15,10 @@ A folder's ``results.json`` may be gzipped (``results.json.gz``, as kept under `
 from __future__ import annotations
 
 import argparse
-import gzip
-import json
 from collections import defaultdict
 from pathlib import Path
 
+from bvr_nodes.analysis import tournament
 from bvr_nodes.analysis.tournament import net_score, wilson
 from bvr_nodes.core.weapons.engagement import DESTROYED
 
@@ -31,11 +30,7 @@ def main() -> None:
     args = p.parse_args()
     rec: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     for run in args.runs:
-        path = run / "results.json"
-        # Runs kept under docs/ are gzipped (results.json.gz).
-        text = (path.read_text(encoding="utf-8") if path.is_file() else
-                gzip.decompress((run / "results.json.gz").read_bytes()).decode("utf-8"))
-        for r in json.loads(text)["rounds"]:
+        for r in tournament.read_results(run)["rounds"]:
             mine = [c for c, s in r["seats"].items() if s == args.seat]
             if len(mine) != 1:
                 continue  # not this seat's pairing (or a self pairing)

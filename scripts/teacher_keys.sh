@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Which of a learnt teacher's overrides pays (docs/tactics.md, "Session 9")?
+# Which of a learnt teacher's overrides pays (docs/tactics_history.md, "Session 9")?
 # Fits one network per subset of the teacher's overrides on the teacher's own dataset
 # (bvr-train-tactics --teacher) and flies each against the training opponents only (expert,
 # aggressive; 100 rounds per opponent on seeds 600-649), never the held-out doctrines.

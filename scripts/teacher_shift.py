@@ -1,4 +1,4 @@
-"""How often the AI is without a track, flown by one network or another (docs/tactics.md, session 9).
+"""How often the AI is without a track, flown by one network or another (docs/tactics_history.md, session 9).
 
 Flies 40 rounds against ``expert`` (seeds 600-619, both colours) per network and prints the
 record, the share of the learner's samples without a radar track and in the no-track key.

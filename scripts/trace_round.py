@@ -14,14 +14,12 @@ see); then the round's launches, hits and misses.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 
 from bvr_nodes.analysis import tournament
 from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.sensing.fuzzy import hard_states
 from bvr_nodes.core.sensing.sensors import line_of_sight_body
-from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.core.simulation.runner import TacticalPilot, run_engagement
 from bvr_nodes.core.tactics.maneuvers import load_maneuver_config
 from bvr_nodes.nodes import share_path
@@ -84,8 +82,7 @@ def main() -> None:
     if args.maneuver_config:
         extra["maneuver_config"] = load_maneuver_config(args.maneuver_config)
     settings = tournament.Settings(base, args.max_time, disengage_when_empty=True, **extra)
-    scenario, _ = random_scenario(base, args.seed)
-    scenario = dataclasses.replace(scenario, max_time_s=args.max_time)
+    scenario, _ = tournament.round_start(args.seed, settings)
     opp = "blue" if args.ai == "red" else "red"
     pilots = {args.ai: tournament.make_pilot("bayes", scenario, settings),
               opp: tournament.make_pilot(args.opponent, scenario, settings)}

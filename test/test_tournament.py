@@ -8,6 +8,7 @@ rounds start where ``bvr-engage --random-geometry`` starts.
 
 from __future__ import annotations
 
+import gzip
 import json
 from pathlib import Path
 
@@ -148,3 +149,16 @@ def test_a_network_file_is_a_seat_and_a_broken_one_is_refused(
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and "broken.npz: missing" in err, err
     assert not (tmp_path / "x").exists()
+
+
+def test_read_results_reads_the_plain_and_the_gzipped_copy(processes: Path,
+                                                          tmp_path: Path) -> None:
+    doc = tournament.read_results(processes)
+    assert [r["round"] for r in doc["rounds"]] == [0, 1]
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    (kept / "results.json.gz").write_bytes(
+        gzip.compress((processes / "results.json").read_bytes()))
+    assert tournament.read_results(kept) == doc
+    with pytest.raises(FileNotFoundError, match="no results.json"):
+        tournament.read_results(tmp_path / "empty")

@@ -39,6 +39,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import gzip
 import io
 import itertools
 import json
@@ -201,13 +202,19 @@ def _summary(spec: RoundSpec, result: EngagementResult, drawn: dict) -> dict[str
     }
 
 
+def round_start(seed: int, settings: Settings) -> tuple[Scenario, dict]:
+    """The scenario a round of geometry ``seed`` flies (the drawn start, ``settings``' time
+    limit) and what was drawn; scripts that fly a tournament's round on their own use it too."""
+    scenario, drawn = random_scenario(settings.base, seed)
+    return dataclasses.replace(scenario, max_time_s=settings.max_time_s), drawn
+
+
 def play_round(spec: RoundSpec, settings: Settings) -> tuple[dict, float, str | None]:
     """Fly one round: (its summary, wall seconds, the Tacview text if ``spec.acmi``)."""
     t0 = time.perf_counter()
     if settings.controller == "actor":
         single_thread_torch()
-    scenario, drawn = random_scenario(settings.base, spec.seed)
-    scenario = dataclasses.replace(scenario, max_time_s=settings.max_time_s)
+    scenario, drawn = round_start(spec.seed, settings)
     pilots = {colour: make_pilot(seat, scenario, settings) for colour, seat in spec.seats.items()}
     acmi = None
     if spec.acmi:
@@ -252,6 +259,18 @@ def run_ray(specs: Sequence[RoundSpec], settings: Settings, address: str, worker
 
 
 # --------------------------------------------------------------------------- tables
+
+def read_results(folder: str | Path) -> dict[str, Any]:
+    """The ``results.json`` document of a tournament folder, or its gzipped copy
+    (``results.json.gz``, as runs are kept under ``docs/``); ``FileNotFoundError`` naming the
+    folder if it has neither."""
+    folder = Path(folder)
+    if (folder / "results.json").is_file():
+        return json.loads((folder / "results.json").read_text(encoding="utf-8"))
+    if (folder / "results.json.gz").is_file():
+        return json.loads(gzip.decompress((folder / "results.json.gz").read_bytes()))
+    raise FileNotFoundError(f"{folder}: no results.json or results.json.gz")
+
 
 def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     """Wilson score interval of a proportion ``k / n`` (``(0, 1)`` for ``n = 0``)."""

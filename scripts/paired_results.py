@@ -29,14 +29,14 @@ def rounds_of(folder: str) -> list[dict]:
         raise SystemExit(f"{folder}: cannot read the tournament results ({exc})") from exc
 
 
-def scores(rounds: list[dict], seat: str) -> dict[tuple, tuple[str, int]]:
-    """(seed, colour of the seat) → (opponent, the seat's score) for every round it flew."""
+def scores(rounds: list[dict], seat: str) -> dict[tuple[int, str, str], int]:
+    """(seed, colour of the seat, opponent) → the seat's score, for every round it flew."""
     out = {}
     for r in rounds:
         for colour, s in r["seats"].items():
             if s == seat:
                 other = next(v for c, v in r["seats"].items() if c != colour)
-                out[(r["seed"], colour, other)] = (other, SCORE[r["outcome"][colour]])
+                out[(r["seed"], colour, other)] = SCORE[r["outcome"][colour]]
     return out
 
 
@@ -60,7 +60,7 @@ def main() -> int:
             print(f"{fa} / {fb}: {len(a) - len(common)} rounds only in A, "
                   f"{len(b) - len(common)} only in B (left out)")
         for k in common:
-            diffs[a[k][0]].append(b[k][1] - a[k][1])
+            diffs[k[2]].append(b[k] - a[k])
         total += len(common)
     print(f"{args.seat}: B − A per round, {total} rounds in common")
     for opponent, d in sorted(diffs.items()):

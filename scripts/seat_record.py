@@ -18,8 +18,7 @@ import argparse
 from collections import defaultdict
 from pathlib import Path
 
-from bvr_nodes.analysis import tournament
-from bvr_nodes.analysis.tournament import net_score, wilson
+from bvr_nodes.analysis.tournament import net_score, read_results, wilson
 from bvr_nodes.core.weapons.engagement import DESTROYED
 
 
@@ -30,7 +29,7 @@ def main() -> None:
     args = p.parse_args()
     rec: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     for run in args.runs:
-        for r in tournament.read_results(run)["rounds"]:
+        for r in read_results(run)["rounds"]:
             mine = [c for c, s in r["seats"].items() if s == args.seat]
             if len(mine) != 1:
                 continue  # not this seat's pairing (or a self pairing)

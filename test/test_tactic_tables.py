@@ -20,6 +20,8 @@ from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.models import model_path
 from bvr_nodes.nodes import share_path
 
+NINE_PARENT_NETWORK = Path(__file__).parent / "data" / "nine_parent_network" / "network.bif"
+
 
 @pytest.fixture(scope="module")
 def selector() -> TacticSelector:
@@ -140,13 +142,13 @@ def test_the_shipped_network_breaks_through_before_contact_and_after_a_kill() ->
 
 
 def test_a_network_of_the_papers_nine_parents_loads_and_ignores_c() -> None:
-    old = TacticTables.load("docs/teacher_session8/network/network.bif")
+    old = TacticTables.load(str(NINE_PARENT_NETWORK))
     assert old.variables == VARIABLES[:-1] and old.table.ndim == len(VARIABLES)  # 9 + Maneuver
     none = {"W": "N", "S": "N", "G": "N", "L": "N", "F": "Y"}
     for c in ("Y", "N"):
         np.testing.assert_array_equal(old.posterior_array({**none, "C": c}),
                                       old.posterior_array(none))
-    assert TacticSelector.load("docs/teacher_session8/network/network.bif").variables \
+    assert TacticSelector.load(str(NINE_PARENT_NETWORK)).variables \
         == old.variables
 
 

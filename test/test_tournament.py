@@ -26,6 +26,7 @@ SEATS = ["bayes", "disciplined"]
 ROUNDS, SEED, MAX_TIME_S = 2, 7, 40.0
 SCENARIO = str(share_path("config", "scenario_default.yaml"))
 FILES = ("results.json", "table.md")
+NINE_PARENT_NETWORK = Path(__file__).parent / "data" / "nine_parent_network" / "network.bif"
 
 
 def _run(out: Path, workers: int, ray_address: str | None = None) -> dict:
@@ -130,10 +131,10 @@ def test_maneuver_config_reaches_the_bayes_seat_and_a_bad_one_is_refused(
 
 def test_a_network_file_is_a_seat_and_a_broken_one_is_refused(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """An earlier teacher's network plays as a seat, flown as its metadata says."""
+    """Another fitted network (nine parents) plays as a seat, flown as its metadata says."""
     from bvr_nodes.models import model_path
 
-    league = "docs/teacher_session8/network/network.bif"
+    league = str(NINE_PARENT_NETWORK)
     settings = Settings(load_scenario(SCENARIO), MAX_TIME_S, controller="pid")
     pilot = tournament.make_pilot(league, load_scenario(SCENARIO), settings).tactician
     assert pilot.policy == "bayes" and pilot.config.fire_zone == 0.25  # its metadata

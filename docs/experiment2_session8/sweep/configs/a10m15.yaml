@@ -1,3 +1,0 @@
-fire_zone: 0.25
-search_memory_s: 15
-s_amplitude_rad: 0.1745

@@ -1,2 +1,0 @@
-fire_zone: 0.25
-search_memory_s: 15

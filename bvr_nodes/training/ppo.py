@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import json
 import os
 import random
@@ -29,6 +30,7 @@ from tqdm import tqdm
 
 from bvr_nodes.core.flight.policy import ActorCritic, actor_dh_scale_m, load_actor, save_actor
 from bvr_nodes.training.env import VARIANTS, EnvConfig, HeadingEnv
+from bvr_nodes.training.vector import WorkerVectorEnv, init_ray
 
 
 @dataclass
@@ -41,9 +43,19 @@ class Args:
     """environment steps over all envs"""
     seed: int = 1
     num_envs: int = 2
-    """parallel environments (Table 2: env-num 2)"""
-    vector: str = "async"
-    """async: one subprocess per env; sync: all envs in this process"""
+    """parallel environments (Table 2: env-num 2); with --vector workers each worker steps
+    num_envs / workers of them and the policy runs once per step on all of them"""
+    vector: str = "workers"
+    """workers: --workers processes (or Ray actors), several envs each (training.vector);
+    async: gymnasium's AsyncVectorEnv, one subprocess per env; sync: all envs in this process"""
+    workers: int = 2
+    """rollout workers of --vector workers (at most --num-envs); one per core is the fastest"""
+    ray: bool = False
+    """run the rollout workers as Ray actors (one CPU each) instead of local processes; the
+    learner stays this process (needs requirements-ray.txt)"""
+    ray_address: str = ""
+    """with --ray: the cluster to join (as ray.init's address: auto, host:6379 or
+    ray://host:10001); empty: start a local Ray of --workers CPUs"""
     buffer_size: int = 5000
     """steps per rollout over all envs (Table 2: buffer-size 5000)"""
     minibatch_size: int = 2000
@@ -112,8 +124,15 @@ class Args:
             raise ValueError(f"--variant must be one of {sorted(VARIANTS)}, got {self.variant!r}")
         if self.buffer_size % self.num_envs:
             raise ValueError("--buffer-size must be a multiple of --num-envs")
-        if self.vector not in ("async", "sync"):
-            raise ValueError(f"--vector must be async or sync, got {self.vector!r}")
+        if self.vector not in ("workers", "async", "sync"):
+            raise ValueError(f"--vector must be workers, async or sync, got {self.vector!r}")
+        if self.vector == "workers" and not 1 <= self.workers <= self.num_envs:
+            raise ValueError(f"--workers must lie in [1, --num-envs={self.num_envs}], "
+                             f"got {self.workers}")
+        if (self.ray or self.ray_address) and self.vector != "workers":
+            raise ValueError("--ray runs --vector workers, not --vector " + self.vector)
+        if self.ray_address and not self.ray:
+            raise ValueError("--ray-address is for --ray")
         try:
             mix = tuple(float(x) for x in self.segment_mix.split(","))
             EnvConfig(segment_mix=mix)
@@ -163,16 +182,16 @@ def env_config(args: Args) -> EnvConfig:
                                orbit_polls=args.orbit_polls)
 
 
-def _make_env(config: EnvConfig):
-    def thunk() -> gym.Env:
-        return HeadingEnv(config)
-    return thunk
-
-
 def make_envs(args: Args) -> gym.vector.VectorEnv:
-    fns = [_make_env(env_config(args)) for _ in range(args.num_envs)]
+    """The training envs with episode statistics and (by default) reward normalisation.
+
+    With ``--ray``, Ray must be initialised first (``training.vector.init_ray``)."""
+    # A partial of the class pickles by name, so it travels to worker processes and Ray actors.
+    fns = [functools.partial(HeadingEnv, env_config(args)) for _ in range(args.num_envs)]
     mode = gym.vector.AutoresetMode.SAME_STEP
-    if args.vector == "async":
+    if args.vector == "workers":
+        envs = WorkerVectorEnv(fns, args.workers, "ray" if args.ray else "local")
+    elif args.vector == "async":
         envs = gym.vector.AsyncVectorEnv(fns, autoreset_mode=mode, context="forkserver")
     else:
         envs = gym.vector.SyncVectorEnv(fns, autoreset_mode=mode)
@@ -195,7 +214,6 @@ def train(args: Args) -> str:
     """Run (or resume) training; returns the run directory."""
     run_dir = os.path.join(args.out_dir, args.run_name)
     os.makedirs(run_dir, exist_ok=True)
-    ckpt_path = os.path.join(run_dir, "checkpoint.pt")
     with open(os.path.join(run_dir, "config.json"), "w", encoding="utf-8") as fh:
         json.dump({"args": dataclasses.asdict(args),
                    "env": dataclasses.asdict(env_config(args))}, fh, indent=2, default=str)
@@ -205,7 +223,24 @@ def train(args: Args) -> str:
     np.random.seed(args.seed)
     torch.manual_seed(args.seed)
 
-    envs = make_envs(args)
+    ray_started = init_ray(args.ray_address, args.workers) if args.ray else False
+    try:
+        envs = make_envs(args)
+        try:
+            _run(args, envs, run_dir)
+        finally:
+            envs.close()
+    finally:
+        if ray_started:
+            import ray
+
+            ray.shutdown()
+    return run_dir
+
+
+def _run(args: Args, envs: gym.vector.VectorEnv, run_dir: str) -> None:
+    """The PPO loop of :func:`train` (Algorithm 1) on ``envs``, resuming from the checkpoint."""
+    ckpt_path = os.path.join(run_dir, "checkpoint.pt")
     agent = ActorCritic(hidden=args.hidden, init_logstd=args.init_logstd)
     optimizer = torch.optim.Adam(agent.parameters(), lr=args.learning_rate, eps=1e-5)
 
@@ -371,8 +406,6 @@ def train(args: Args) -> str:
     bar.close()
     csv_fh.close()
     writer.close()
-    envs.close()
-    return run_dir
 
 
 def curriculum(args: Args, global_step: int) -> float:

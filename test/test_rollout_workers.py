@@ -1,0 +1,118 @@
+"""Rollout workers (training.vector): several real JSBSim envs per worker process or Ray actor
+step exactly as one SyncVectorEnv over all of them, and a PPO run on them learns the same."""
+
+import csv
+import functools
+
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+from bvr_nodes.training.env import EnvConfig, HeadingEnv
+from bvr_nodes.training.ppo import Args, train
+from bvr_nodes.training.vector import WorkerVectorEnv, join_infos
+
+# Short polls and episodes, so that 300 steps see PHP hits, misses, truncations and resets.
+CONFIG = EnvConfig(poll_steps=40, max_steps=120, heading_shaping=300.0)
+
+
+def _fns(n):
+    return [functools.partial(HeadingEnv, CONFIG) for _ in range(n)]
+
+
+def _assert_same_info(a: dict, b: dict, path="info"):
+    assert set(a) == set(b), path
+    for key, value in a.items():
+        if isinstance(value, dict):
+            _assert_same_info(value, b[key], f"{path}.{key}")
+        elif value.dtype == object:
+            for x, y, present in zip(value, b[key], a[f"_{key}"]):
+                if present:
+                    np.testing.assert_array_equal(np.asarray(x), np.asarray(y), err_msg=key)
+        else:
+            np.testing.assert_array_equal(value, b[key], err_msg=f"{path}.{key}")
+
+
+def _same_as_sync(envs):
+    reference = SyncVectorEnv(_fns(envs.num_envs), autoreset_mode=AutoresetMode.SAME_STEP)
+    try:
+        rng = np.random.default_rng(3)
+        obs_a, info_a = envs.reset(seed=11)
+        obs_b, info_b = reference.reset(seed=11)
+        np.testing.assert_array_equal(obs_a, obs_b)
+        _assert_same_info(info_a, info_b)
+        ended = 0
+        envs.call("set_difficulty", 0.5)
+        reference.call("set_difficulty", 0.5)
+        for _ in range(300):
+            action = rng.uniform(-0.3, 0.3, (envs.num_envs, 4)).astype(np.float32)
+            a, b = envs.step(action), reference.step(action)
+            for x, y in zip(a[:4], b[:4]):
+                np.testing.assert_array_equal(x, y)
+            _assert_same_info(a[4], b[4])
+            ended += int(np.sum(a[2] | a[3]))
+        assert ended >= envs.num_envs  # resets happened inside the workers
+        assert envs.call("set_difficulty", 1.0) == (None,) * envs.num_envs
+    finally:
+        envs.close()
+        reference.close()
+
+
+def test_local_workers_step_as_one_sync_vector_env():
+    _same_as_sync(WorkerVectorEnv(_fns(5), workers=2))  # uneven: 3 + 2
+
+
+def test_join_infos_fills_what_a_worker_lacks():
+    a = {"crash": np.array(["floor", None], dtype=object), "_crash": np.array([True, False])}
+    b = {"php_hit": np.array([True]), "_php_hit": np.array([True])}
+    out = join_infos([a, b], [2, 1])
+    assert list(out["crash"]) == ["floor", None, None]
+    assert list(out["_crash"]) == [True, False, False]
+    assert list(out["php_hit"]) == [False, False, True]
+    assert list(out["_php_hit"]) == [False, False, True]
+
+
+def test_a_failing_worker_names_itself():
+    unknown_model = functools.partial(HeadingEnv, EnvConfig(model="no_such_aircraft"))
+    with pytest.raises(RuntimeError, match="rollout worker 1 failed"):
+        WorkerVectorEnv(_fns(1) + [unknown_model], workers=2)
+
+
+def _rows(run_dir):
+    with open(f"{run_dir}/progress.csv") as fh:
+        # sps and wall_s are timings; everything the learner computed must agree.
+        return [{k: v for k, v in r.items() if k not in ("sps", "wall_s")}
+                for r in csv.DictReader(fh)]
+
+
+def _short_run(tmp_path, name, **kw):
+    args = Args(total_timesteps=1200, buffer_size=400, minibatch_size=200, num_envs=4,
+                out_dir=str(tmp_path), run_name=name, checkpoint_every=1, **kw)
+    return _rows(train(args))
+
+
+def test_ppo_on_workers_learns_as_in_process(tmp_path):
+    sync = _short_run(tmp_path, "sync", vector="sync")
+    workers = _short_run(tmp_path, "workers", vector="workers", workers=2)
+    assert len(sync) == 3
+    assert workers == sync
+
+
+def test_ppo_on_ray_actors_learns_as_in_process(tmp_path):
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        on_ray = _short_run(tmp_path, "ray", vector="workers", workers=2, ray=True)
+        envs = WorkerVectorEnv(_fns(4), workers=2, backend="ray")
+        _same_as_sync(envs)
+    finally:
+        ray.shutdown()
+    sync = _short_run(tmp_path, "sync", vector="sync")
+    assert on_ray == sync
+
+
+def test_ray_flags_are_checked():
+    with pytest.raises(ValueError, match="--ray runs --vector workers"):
+        Args(ray=True, vector="sync")
+    with pytest.raises(ValueError, match="--workers must lie"):
+        Args(num_envs=2, workers=3)

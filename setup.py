@@ -47,7 +47,7 @@ def _existing(pattern: str) -> list[str]:
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=find_packages(exclude=["test", "bench"]),
+    packages=find_packages(exclude=["test", "bench", "experiments", "experiments.*"]),
     # canonical_ic.xml: the IC state every aircraft reset starts from (core/flight/aircraft.py).
     package_data={PACKAGE: [f"models/*.{ext}" for ext in MODEL_EXTS] + ["core/flight/*.xml"]},
     include_package_data=True,

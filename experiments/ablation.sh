@@ -1,18 +1,17 @@
 #!/usr/bin/env bash
 # The PHP/ROW ablation (issue 10): every variant from scratch at one recipe and one budget,
-# then bvr-eval-actor on each and the table + curves (scripts/ablation_report.py).
-# Usage: scripts/ablation.sh [steps per run, default 300000] [out dir, default docs/ablation]   (resumable: finished runs skip;
+# then bvr-eval-actor on each and the table + curves (experiments/ablation_report.py).
+# Usage: experiments/ablation.sh [steps per run, default 300000] [out dir, default runs/ablation]   (resumable: finished runs skip;
 # start it twice to train two runs at a time: a run is taken by the first to lock it)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps="${1:-300000}"
-out="${2:-docs/ablation}"
+out="${2:-runs/ablation}"
 mkdir -p "$out/runs" "$out/eval"
 # The recipe is the shipped actor's phase 1 (scripts/train_shipped_actor.sh), the one that
 # learns turns from scratch: Table 2 PPO, heading potential shaping 300, a curriculum that
-# reaches full difficulty at 800 k steps, the paper's fixed targets. (Sessions 1-5 used the
-# later phases' recipe from scratch; with the altitude shaping and penalty from step 0 no
-# variant learnt to turn within 1 M steps.)
+# reaches full difficulty at 800 k steps, the paper's fixed targets. (The later phases' recipe from scratch, with the altitude
+# shaping and penalty from step 0, lets no variant learn to turn within 1 M steps.)
 common="--total-timesteps $steps --curriculum-frac $(python3 -c "print(round(800000 / $steps, 4))")
   --init-logstd -0.5 --minibatch-size 250 --vector sync --num-envs 2 --anneal-lr
   --normalize-reward --out-dir $out/runs"
@@ -40,4 +39,4 @@ for r in "${runs[@]}"; do
   fi
   rmdir "$out/runs/$name.lock"
 done
-.venv/bin/python scripts/ablation_report.py "$out"
+.venv/bin/python experiments/ablation_report.py "$out"

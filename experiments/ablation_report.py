@@ -1,6 +1,6 @@
-"""Table and curves of the PHP/ROW ablation (scripts/ablation.sh writes the runs it reads).
+"""Table and curves of the PHP/ROW ablation (experiments/ablation.sh writes the runs it reads).
 
-    .venv/bin/python scripts/ablation_report.py docs/ablation
+    .venv/bin/python experiments/ablation_report.py runs/ablation
 
 Writes ``<dir>/table.md`` (mean ± standard deviation over seeds, beside the paper's figures)
 ``<dir>/curves.png`` (Fig 8: episode return and PHP hits per episode against env steps,
@@ -118,4 +118,4 @@ def main(root: str) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else "docs/ablation"))
+    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else "runs/ablation"))

@@ -2,13 +2,12 @@
 
 Prints the full configurations (all states of both networks known) whose argmax maneuver differs, how many
 of them have a radar track, the no-track configurations (binaries only) that differ, and, for
-``--dataset``, how many of its train rows fall in a differing configuration (docs/tactics_history.md,
-"Session 9").
+``--dataset``, how many of its train rows fall in a differing configuration (experiments/README.md).
 
-    .venv/bin/python scripts/compare_networks.py bvr_nodes/models/tactics.bif \\
-        runs/rollout_s9/network.bif                        # 670 of 1,728
-    .venv/bin/python scripts/compare_networks.py runs/teacher_keys/net_none/tactics.bif \\
-        runs/rollout_s9_fit/tactics.bif --dataset runs/rollout_s9/dataset
+    .venv/bin/python experiments/compare_networks.py bvr_nodes/models/tactics.bif \\
+        runs/rollout/network.bif                        # 670 of 1,728
+    .venv/bin/python experiments/compare_networks.py runs/teacher_keys/net_none/tactics.bif \\
+        runs/rollout_fit/tactics.bif --dataset runs/rollout/dataset
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Altitude tracking in full engagements (issue 10): mean |altitude − setpoint| over the steps
 where the setpoint altitude has been constant for at least 30 s, per aircraft and overall.
 
-    .venv/bin/python scripts/engagement_altitude.py [actor.pt] [--rounds 20]
+    .venv/bin/python experiments/engagement_altitude.py [actor.pt] [--rounds 20]
 
 Flies the default scenario and ``--rounds`` random-geometry rounds (seeds 0..N-1) of the AI
 (``bayes``) against the ``expert`` in the in-process runner (bit for bit the graph's

@@ -1,4 +1,4 @@
-"""Which tournament rounds show the paper's Fig 15 sequence (session 13).
+"""Which tournament rounds show the paper's Fig 15 sequence.
 
 Flies the AI (``bayes``, red) against ``--opponent`` on each geometry seed in the in-process
 runner, as the tournament does, and prints per round which of the paper's phases its maneuver
@@ -8,7 +8,7 @@ escape, a kill by the AI, directional breakthrough after the kill. A round with 
 a candidate for the graph's Fig 15 round (``bvr-engage --random-geometry --seed N --fly-on
 60``: the round goes on after its outcome, as the paper's figure does).
 
-    .venv/bin/python scripts/fig15_scan.py --seeds 0 60 --opponent expert --network runs/net/tactics.bif
+    .venv/bin/python experiments/fig15_scan.py --seeds 0 60 --opponent expert --network runs/net/tactics.bif
 """
 
 from __future__ import annotations

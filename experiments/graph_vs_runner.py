@@ -1,7 +1,7 @@
 """N random-geometry rounds over the ROS graph (``bvr-engage``) against the same rounds in the
 in-process runner: are the event logs equal, and the Table 5 rows of both.
 
-    .venv/bin/python scripts/graph_vs_runner.py --blue disciplined --rounds 20 --out out/g_vs_r
+    .venv/bin/python experiments/graph_vs_runner.py --blue disciplined --rounds 20 --out out/g_vs_r
 
 Round i is seed ``--seed + i`` with ``--random-geometry`` on both sides (``bvr-engage`` and
 :func:`~bvr_nodes.core.simulation.geometry.random_scenario` draw the same start); red flies the

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Session 7's choice of the AI's maneuver parameters (docs/tactics_history.md, "Session 7"), by outcome
+# How the AI's maneuver parameters (config/tactics_ai.yaml) were chosen, by outcome
 # against the training opponents only (expert, aggressive), never the held-out doctrines.
 #   stage 1: 12 candidates, 40 rounds per opponent, geometry seeds 500-519, keep-in off
 #   stage 2: 5 finalists, 100 rounds per opponent, seeds 600-649; suffix -k: keep-in on
 # Criterion (fixed before stage 2): the largest min(W - L) over the two opponents, then the
-# largest mean. Usage: scripts/maneuver_sweep.sh [out dir, default runs/maneuver_sweep]
+# largest mean. Usage: experiments/maneuver_sweep.sh [out dir, default runs/maneuver_sweep]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-runs/maneuver_sweep}"
@@ -30,8 +30,8 @@ w FN "fire_zone: 0.5" "$beam"
 w GN "fire_zone: 0.25" "$beam"
 # The expert's network (the shipped tables' dataset: bvr-make-dataset as in docs/tactics.md,
 # out/tactics_dataset) without and with the keep-in, no maneuver parameters in the metadata.
-# Session 7 ran this sweep on the previous expert network (fitted on a dataset flown by an
-# older actor; 97 % of its 1,728 configurations have the same argmax), so figures differ a little.
+# The recorded tables were flown on an expert network fitted on a dataset flown by another
+# actor (97 % of its 1,728 configurations have the same argmax), so figures differ a little.
 for k in plain k; do
   [ -f "$out/net_$k/tactics.npz" ] && continue
   flag=--no-keep-in-area; [ "$k" = k ] && flag=--keep-in-area
@@ -53,8 +53,8 @@ for c in A A-k G-k F-k DF-k; do
   play "$c" 100 600 "$net"
 done
 # Which part does what, on Experiment 2's seeds (0-49) and all four opponents: the keep-in
-# alone, the held shot alone (docs/experiment2_session7/keepin_only, firezone_only). Session 7
-# flew these on the previous expert network's tables (its .json edited for the keep-in).
+# alone, the held shot alone (the recorded tables were flown on that other expert network's
+# tables, its .json edited for the keep-in).
 for part in keepin_only:net_k:A firezone_only:net_plain:G; do
   IFS=: read -r name net cfg <<< "$part"
   [ -f "$out/$name/table.md" ] && continue
@@ -63,7 +63,7 @@ for part in keepin_only:net_k:A firezone_only:net_plain:G; do
     --out "$out/$name" > /dev/null
   echo "$name: $out/$name/table.md"
 done
-# Session 8 (docs/tactics_history.md, "Session 8"): on session 8's actor and the shipped network, the
+# Stage 3: on the shipped actor and network, the
 # search's memory of the last track (search_memory_s) and the S maneuver's amplitude, all with
 # the held shot; training opponents only, 100 rounds per opponent on seeds 600-649, the two
 # best confirmed on seeds 700-749. Same criterion as stage 2.

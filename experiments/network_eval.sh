@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# A candidate tactics network judged as session 8 judged its parameters (docs/tactics_history.md, "Session 8"):
+# A candidate tactics network judged as the maneuver parameters were (experiments/maneuver_sweep.sh):
 #   stage train:    training opponents only (expert, aggressive), 100 rounds each on seeds
 #                   600-649, then 700-749 (the choice is made on these, by min W - L);
 #   stage heldout:  Experiment 2 (all four opponents, 100 rounds each) on seeds 0-49 and 50-99.
-# Usage: scripts/network_eval.sh NETWORK.bif OUT [train|heldout|all]
+# Usage: experiments/network_eval.sh NETWORK.bif OUT [train|heldout|all]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 net="$1"

@@ -1,4 +1,4 @@
-"""Paired check of policy-teacher candidates on a round set of your choice (session 11).
+"""Paired check of policy-teacher candidates on a round set of your choice.
 
 ``bvr-policy-teacher`` keeps a candidate only if it passes its selection threshold; this
 flies named candidates (``KEY=MANEUVER``: the current policy with that parent key decided by
@@ -7,10 +7,10 @@ actor, time limit), and prints each one's paired W − L difference per round, o
 opponent. The base rounds and every candidate's rounds are cached under ``--out``, as the
 teacher caches its own.
 
-    .venv/bin/python scripts/policy_candidates.py runs/policy_teacher_self --seed 700 \\
+    .venv/bin/python experiments/policy_candidates.py runs/policy_teacher_self --seed 700 \\
         'Z|Z|Z|L|N|Y|N|Y|N=directional_attack' 'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver'
-    .venv/bin/python scripts/policy_candidates.py runs/policy_teacher_self --seed 800 \\
-        'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver' --network runs/s11/net/tactics.bif
+    .venv/bin/python experiments/policy_candidates.py runs/policy_teacher_self --seed 800 \\
+        'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver' --network runs/s_maneuver/tactics.bif
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """What the AI cannot see in a parent key: an opponent missile already in the air, still silent.
 
-The policy teachers of sessions 12 and 13 found the far co-altitude key
+The policy teacher found the far co-altitude key
 (``Z|Z|Z|L|N|Y|N|Y|N|Y``) decided best by a different maneuver against different opponents
 (docs/tactics.md). This script measures one candidate reason, in the in-process runner: for
 each opponent, flown against the shipped AI on tournament geometries (both colours), how much
@@ -9,8 +9,8 @@ missile time the AI's missile-warning receiver hears (W: an active seeker in ran
 in its datalink midcourse is silent, ``sensors`` module docstring). The AI's parents are
 computed from its own sensors, so a missile it does not hear is not in any of them.
 
-    .venv/bin/python scripts/silent_threat.py --seed 800 --games 15 --workers 2 \
-        --opponents expert,aggressive,self,docs/teacher_session5/network/tactics.bif,...
+    .venv/bin/python experiments/silent_threat.py --seed 800 --games 15 --workers 2 \
+        --opponents expert,aggressive,self,NETWORK.bif,...
 
 ``self`` is the shipped network in the other seat. Prints one table per key (``--keys``, by
 default the far co-altitude key and every key the AI spent more than 2 % of its time in), and

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
-# Which of a learnt teacher's overrides pays (docs/tactics_history.md, "Session 9")?
+# Which of a learnt teacher's overrides pays (experiments/README.md)?
 # Fits one network per subset of the teacher's overrides on the teacher's own dataset
 # (bvr-train-tactics --teacher) and flies each against the training opponents only (expert,
 # aggressive; 100 rounds per opponent on seeds 600-649), never the held-out doctrines.
 #   none: the teacher's dataset with the expert's labels (the control: same rows, no override)
 #   k1..kN: one override each; all: the whole teacher
-# Usage: scripts/teacher_keys.sh TEACHER_RUN [OUT] [SEED]
+# Usage: experiments/teacher_keys.sh TEACHER_RUN [OUT] [SEED]
 #   TEACHER_RUN: a bvr-improve-tactics --out folder (teacher.json, dataset/)
-#   extra subsets: SUBSETS="k1+k3 k1+k2+k3" scripts/teacher_keys.sh ...
+#   extra subsets: SUBSETS="k1+k3 k1+k2+k3" experiments/teacher_keys.sh ...
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run="$1"

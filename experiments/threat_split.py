@@ -1,14 +1,14 @@
 """Policy-teacher candidates applied only inside, or only outside, the opponent's launch zone.
 
-Session 14's check of an eleventh parent before building it (docs/tactics.md): would "we are
+A check of an eleventh parent before building it (docs/tactics.md): would "we are
 inside the tracked opponent's R_max" (its nose-on R_max at its altitude and speed, the
 ``defensive`` doctrine's :func:`~bvr_nodes.core.tactics.doctrines.threat_range_m`; from own
 sensors) separate the opponents against which a key's best maneuver differs? This flies
-``scripts/policy_candidates.py`` with the candidates' overrides applied only where the
+``experiments/policy_candidates.py`` with the candidates' overrides applied only where the
 threat condition is ``--inside Y`` (ΔD ≤ that range) or ``N``, everywhere else the network's
 own choice, so the two halves of a key are scored apart:
 
-    .venv/bin/python scripts/threat_split.py --inside N docs/teacher_session13/policy_teacher_c \\
+    .venv/bin/python experiments/threat_split.py --inside N runs/policy_teacher_c \\
         --seed 600 'Z|Z|Z|L|N|Y|N|Y|N|Y=directional_attack'
 
 Every other argument is ``policy_candidates.py``'s; the cache defaults to

@@ -12,7 +12,7 @@ It also prints what that rate means for Experiment 1's waypoint 1 (2 km abeam of
 a sustained level turn of radius r = V/ω centred r abeam passes it at r − (2 km − r) at the
 closest (the first seconds of a turn are faster than the sustained rate, so a little closer).
 
-    .venv/bin/python scripts/turn_floor.py [--speed 300] [--turn 90]
+    .venv/bin/python experiments/turn_floor.py [--speed 300] [--turn 90]
 """
 
 from __future__ import annotations

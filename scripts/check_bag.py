@@ -4,7 +4,7 @@ Prints the topics, the message count and how many messages failed to deserialize
 the docs quote for each graph round), and, with ``--changes TOPIC FIELD``, every sim time at
 which one field of a JointState topic changes (e.g. the contact C on ``/red/situation``).
 
-    .venv/bin/python scripts/check_bag.py out/fig15_s13/bag --changes /red/situation c_contact
+    .venv/bin/python scripts/check_bag.py out/fig15/bag --changes /red/situation c_contact
 """
 
 from __future__ import annotations

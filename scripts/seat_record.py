@@ -3,13 +3,13 @@
 Reads the ``results.json`` of ``bvr-tournament`` runs (e.g. Experiment 2 on two seed sets) and
 prints, per opponent of ``--seat``: rounds, W / D / L, W − L per round, win rate and engagement
 losses (destroyed) per round with their 95 % intervals (the tournament's own
-``net_score`` / ``wilson``), the rounds in which the seat never fired (docs/tactics_history.md,
-"Session 8"), and each outcome by how many missiles the seat fired in it (session 9).
+``net_score`` / ``wilson``), the rounds in which the seat never fired, and each outcome by how many missiles the seat
+fired in it.
 
-    .venv/bin/python scripts/seat_record.py docs/experiment2_session8/shipped \\
-        docs/experiment2_session8/shipped_seeds50
+    .venv/bin/python scripts/seat_record.py results/experiment2/seeds0 \\
+        results/experiment2/seeds50
 
-A folder's ``results.json`` may be gzipped (``results.json.gz``, as kept under ``docs/``).
+A folder's ``results.json`` may be gzipped (``results.json.gz``, as kept under ``results/``).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Step-by-step trace of one tournament round in the in-process runner (the session 8 diagnosis).
+"""Step-by-step trace of one tournament round in the in-process runner.
 
 Flies the round the tournament flies for a geometry seed and prints, for ``--aircraft``,
 every step where its maneuver or one of S / L / G / W changes (and every ``--every-s``): sim
@@ -8,7 +8,7 @@ own body axes (``sensors.line_of_sight_body``, what the radar's azimuth / elevat
 see); then the round's launches, hits and misses.
 
     .venv/bin/python scripts/trace_round.py 3 --ai blue --opponent disciplined \
-        --maneuver-config docs/experiment2_session8/sweep/configs/m0.yaml  # session 7's AI
+        --maneuver-config my_maneuvers.yaml
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Train the shipped PHP-ROW actor from scratch: the 10 phases below (10.7 M env steps), in order (generated from
 # each phase's recorded arguments). Each phase resumes from its checkpoint when rerun; phases
-# 1-3 continue one run (copied folder), later phases start their policy from the previous
-# actor (fresh critic and optimiser, --init-actor). Steps and wall time: each actor.json.
+# 1-3 continue one run (copied folder), later phases start their policy from the actor
+# of the phase before (fresh critic and optimiser, --init-actor). Steps and wall time: each actor.json.
 # Usage: scripts/train_shipped_actor.sh [out dir, default runs/shipped_recipe]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -25,11 +25,11 @@ train --run-name php_row__ft2_h100_pen4_seed1 --altitude-penalty 4.0 --altitude-
 train --run-name php_row__ft3_h300_pen4_seed1 --altitude-penalty 4.0 --altitude-shaping 300.0 --anneal-lr --buffer-size 5000 --checkpoint-every 10 --clip-coef 0.2 --critic-warmup-updates 5 --curriculum-frac 0.0 --dh-scale-m 250.0 --ent-coef 0.001 --gae-lambda 0.95 --gamma 0.99 --heading-shaping 300.0 --hidden 128 --init-logstd -1.6 --learning-rate 0.0001 --max-grad-norm 0.5 --minibatch-size 250 --normalize-reward --num-envs 2 --seed 1 --segment-mix 0.4,0.3,0.3 --torch-threads 1 --total-timesteps 800000 --update-epochs 4 --variant php_row --vector sync --vf-coef 0.5 --stop-at-step 400000 --init-actor "$out/php_row__ft2_h100_pen4_seed1/actor.pt"
 # phase 7: php_row__ft4_h300_pen4_spd2_seed1
 train --run-name php_row__ft4_h300_pen4_spd2_seed1 --altitude-penalty 4.0 --altitude-shaping 300.0 --anneal-lr --buffer-size 5000 --checkpoint-every 10 --clip-coef 0.2 --critic-warmup-updates 5 --curriculum-frac 0.0 --dh-scale-m 250.0 --ent-coef 0.001 --gae-lambda 0.95 --gamma 0.99 --heading-shaping 300.0 --hidden 128 --init-logstd -1.6 --learning-rate 0.0001 --max-grad-norm 0.5 --minibatch-size 250 --normalize-reward --num-envs 2 --seed 1 --segment-mix 0.4,0.3,0.3 --speed-penalty 2.0 --torch-threads 1 --total-timesteps 700000 --update-epochs 4 --variant php_row --vector sync --vf-coef 0.5 --init-actor "$out/php_row__ft3_h300_pen4_seed1/actor.pt"
-# phase 8: php_row__ft6_slow_spd4_seed1 (session 5: start speeds from 120 m/s, speed penalty 4)
+# phase 8: php_row__ft6_slow_spd4_seed1 (start speeds from 120 m/s, speed penalty 4)
 train --run-name php_row__ft6_slow_spd4_seed1 --altitude-penalty 4.0 --altitude-shaping 300.0 --anneal-lr --buffer-size 5000 --checkpoint-every 10 --clip-coef 0.2 --critic-warmup-updates 5 --curriculum-frac 0.0 --dh-scale-m 250.0 --ent-coef 0.001 --gae-lambda 0.95 --gamma 0.99 --heading-penalty 0.0 --heading-shaping 300.0 --hidden 128 --init-logstd -1.6 --init-speed-min 120.0 --learning-rate 0.0001 --max-grad-norm 0.5 --minibatch-size 250 --normalize-reward --num-envs 2 --seed 1 --segment-mix 0.4,0.3,0.3 --speed-penalty 4.0 --torch-threads 1 --total-timesteps 1200000 --update-epochs 4 --variant php_row --vector sync --vf-coef 0.5 --init-actor "$out/php_row__ft4_h300_pen4_spd2_seed1/actor.pt"
-# phase 9: php_row__ft8_nonneg_seed1 (session 5: the penalties' bound added back every step)
+# phase 9: php_row__ft8_nonneg_seed1 (the penalties' bound added back every step)
 train --run-name php_row__ft8_nonneg_seed1 --altitude-penalty 4.0 --altitude-shaping 300.0 --anneal-lr --buffer-size 5000 --checkpoint-every 10 --clip-coef 0.2 --critic-warmup-updates 5 --curriculum-frac 0.0 --dh-scale-m 250.0 --ent-coef 0.001 --gae-lambda 0.95 --gamma 0.99 --heading-penalty 0.0 --heading-shaping 300.0 --hidden 128 --init-logstd -1.6 --init-speed-min 120.0 --learning-rate 0.0001 --max-grad-norm 0.5 --minibatch-size 250 --nonnegative-penalties --normalize-reward --num-envs 2 --seed 1 --segment-mix 0.4,0.3,0.3 --speed-penalty 4.0 --torch-threads 1 --total-timesteps 1200000 --update-epochs 4 --variant php_row --vector sync --vf-coef 0.5 --init-actor "$out/php_row__ft6_slow_spd4_seed1/actor.pt"
-# phase 10: php_row__ft12c_longorbit_seed1 (session 8: orbits last 3 polls, start fuel 70-100 %, heading penalty 1)
+# phase 10: php_row__ft12c_longorbit_seed1 (orbits last 3 polls, start fuel 70-100 %, heading penalty 1)
 train --run-name php_row__ft12c_longorbit_seed1 --altitude-penalty 4.0 --altitude-shaping 300.0 --anneal-lr --buffer-size 5000 --checkpoint-every 10 --clip-coef 0.2 --critic-warmup-updates 5 --curriculum-frac 0.0 --dh-scale-m 250.0 --ent-coef 0.001 --gae-lambda 0.95 --gamma 0.99 --heading-penalty 1.0 --heading-shaping 300.0 --hidden 128 --init-fuel 0.7,1.0 --init-logstd -1.6 --init-speed-min 120.0 --learning-rate 0.0001 --max-grad-norm 0.5 --minibatch-size 250 --nonnegative-penalties --normalize-reward --num-envs 2 --orbit-polls 3 --seed 1 --segment-mix 0.4,0.3,0.3 --speed-penalty 4.0 --torch-threads 1 --total-timesteps 1200000 --update-epochs 4 --variant php_row --vector sync --vf-coef 0.5 --init-actor "$out/php_row__ft8_nonneg_seed1/actor.pt"
 cp "$out/php_row__ft12c_longorbit_seed1/actor.pt" bvr_nodes/models/php_row.pt.new  # review, then rename
 echo "shipped actor: $out/php_row__ft12c_longorbit_seed1/actor.pt"

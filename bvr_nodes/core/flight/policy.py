@@ -20,8 +20,13 @@ from torch import nn
 from torch.distributions import Normal
 
 from bvr_nodes.core.common.config import cut, shown
-from bvr_nodes.core.flight.aircraft import Command
-from bvr_nodes.core.flight.observation import DH_SCALE_M, OBS_DIM, observation
+from bvr_nodes.core.flight.aircraft import AGENT_DT_S, Command
+from bvr_nodes.core.flight.observation import (
+    DH_SCALE_M,
+    OBS_DIM,
+    heading_error_rad,
+    observation,
+)
 
 ACT_DIM = 4
 
@@ -203,8 +208,29 @@ def actor_dh_scale_m(path: str | os.PathLike) -> float:
     return value
 
 
+#: The heading trim of :class:`ActorController` (an integral term on the heading setpoint).
+#: Why: every trained actor is, in effect, a proportional heading controller: it settles on a
+#: constant heading with an offset that depends on the flight condition (the shipped actor at
+#: 300 m/s: -1.8° at 4 km, +2.9° at 7 km, +4.7° at 9 km, the same for every heading; the
+#: observation and the setpoint path carry no bias, training sees the same offset). The trim
+#: integrates the heading error with time constant ``HEADING_TRIM_TIME_S`` while the aircraft
+#: is within ``HEADING_TRIM_WINDOW_RAD`` of its setpoint (never in a turn: no wind-up), clamped
+#: to ``HEADING_TRIM_MAX_RAD``, and adds it to the heading the network is asked to fly.
+HEADING_TRIM_TIME_S = 6.0
+HEADING_TRIM_WINDOW_RAD = math.radians(10.0)
+HEADING_TRIM_MAX_RAD = math.radians(10.0)
+#: The trim integrates only while the setpoint holds still (it moved less than this since the
+#: last step): a bearing that swings (a waypoint close ahead, a pursuit) is tracking, not
+#: holding, and integrating its lag would overshoot it.
+HEADING_TRIM_STEADY_RAD = math.radians(0.05)
+
+
 class ActorController:
     """The trained actor as a controller: state + setpoint → :class:`Command` (deterministic).
+
+    Stateful through its heading trim (:data:`HEADING_TRIM_TIME_S`): call :meth:`act` once per
+    agent step (:data:`~bvr_nodes.core.flight.aircraft.AGENT_DT_S`), :meth:`reset` at a new
+    flight; ``heading_trim=False`` flies the network alone.
 
     This is what the actor node, the runner and the evaluation call; it builds the observation
     with :func:`bvr_nodes.core.flight.observation.observation`, the function training used.
@@ -216,9 +242,13 @@ class ActorController:
     torch's per-call dispatch dominates; about a tenth of an in-process engagement step).
     """
 
-    def __init__(self, model: ActorCritic, dh_scale_m: float = DH_SCALE_M) -> None:
+    def __init__(self, model: ActorCritic, dh_scale_m: float = DH_SCALE_M,
+                 heading_trim: bool = True) -> None:
         self.model = model
         self.dh_scale_m = float(dh_scale_m)
+        self.heading_trim = heading_trim
+        self.trim_rad = 0.0
+        self._last_setpoint_rad: float | None = None
         self._layers: list[tuple[np.ndarray, np.ndarray] | None] = []
         for layer in model.actor_mean:
             if isinstance(layer, nn.Linear):
@@ -237,13 +267,24 @@ class ActorController:
         return x
 
     @classmethod
-    def from_file(cls, path: str | os.PathLike) -> ActorController:
-        return cls(load_actor(path), actor_dh_scale_m(path))
+    def from_file(cls, path: str | os.PathLike, heading_trim: bool = True) -> ActorController:
+        return cls(load_actor(path), actor_dh_scale_m(path), heading_trim)
 
     def reset(self) -> None:
-        """Stateless; present so every controller has the same interface."""
+        """A new flight: the heading trim starts from zero."""
+        self.trim_rad = 0.0
+        self._last_setpoint_rad = None
 
     def act(self, state, heading_rad: float, altitude_m: float, speed_mps: float,
             row: float = 0.5) -> Command:
+        if self.heading_trim:
+            error = heading_error_rad(heading_rad, state.heading_rad)
+            last, self._last_setpoint_rad = self._last_setpoint_rad, heading_rad
+            steady = last is not None and \
+                abs(heading_error_rad(heading_rad, last)) <= HEADING_TRIM_STEADY_RAD
+            if steady and abs(error) < HEADING_TRIM_WINDOW_RAD:
+                self.trim_rad = min(max(self.trim_rad + error * AGENT_DT_S / HEADING_TRIM_TIME_S,
+                                        -HEADING_TRIM_MAX_RAD), HEADING_TRIM_MAX_RAD)
+            heading_rad += self.trim_rad  # observation() wraps the error
         obs = observation(state, heading_rad, altitude_m, speed_mps, row, self.dh_scale_m)
         return to_command(self.mean_action(obs))

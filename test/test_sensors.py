@@ -51,7 +51,8 @@ def state(roll=0.0, pitch=0.0, heading=0.0, east=0.0, north=0.0, up=ALT_M) -> Ai
 def test_opponent_outside_radar_limits_gives_nan_and_leaks_nothing():
     """Blue behind red (outside azimuth) or beyond radar range: red's report has no opponent
     position, and red's inputs (own state + report) are bit-identical whichever of these
-    positions blue is in, step after step."""
+    positions blue is in, step after step. The radar warning receiver and the shot belief
+    are left out: they hear blue's radar, a real emission, where blue's nose points."""
     worlds = [World(two_ship(-30000.0, blue_heading_deg=90.0)),    # 30 km behind, same way
               World(two_ship(-20000.0, 15000.0, blue_heading_deg=0.0)),  # behind-left
               World(two_ship(95000.0))]                              # ahead, beyond 80 km
@@ -62,7 +63,9 @@ def test_opponent_outside_radar_limits_gives_nan_and_leaks_nothing():
             assert not rep.radar_track and not rep.launch_cue
             assert all(math.isnan(getattr(rep, f)) for f in TARGET_FIELDS)
             own = w.states["red"]
-            inputs.append(np.array([*dataclasses.astuple(own), *rep.as_floats()]))
+            radar_only = [v for f, v in zip(rep.field_names(), rep.as_floats())
+                          if not f.startswith(("rwr_", "threat_"))]
+            inputs.append(np.array([*dataclasses.astuple(own), *radar_only]))
         for other in inputs[1:]:
             assert np.array_equal(inputs[0], other, equal_nan=True)
         for w in worlds:

@@ -15,6 +15,7 @@ Seats (:data:`SEATS`; each flies the same actor, sensors and setpoint interface)
 | ``bayes`` | the AI: the fitted Bayesian network (``--network``) |
 | ``expert`` | the expert rules the network was fitted to |
 | ``aggressive``, ``disciplined``, ``defensive`` | the rule doctrines of :mod:`~bvr_nodes.core.tactics.doctrines` (operational area from the round's scenario) |
+| ``league-<i>``, ``validation-<i>``, ``test-<i>`` | the parametric opponents that fight back, :mod:`~bvr_nodes.core.tactics.doctrine_family` (training league, validation set, test set) |
 | a network file (``*.bif``, ``*.xmlbif``, ``*.npz``) | another fitted network, flown as its metadata says (maneuvers, disengage, keep-in): e.g. an earlier teacher's, ``docs/teacher_session8/network/network.bif`` |
 
 Rounds run in ``--workers`` processes (default: the CPU count), or as Ray tasks with ``--ray
@@ -27,7 +28,7 @@ Outputs (``--out``):
 | path | content |
 | --- | --- |
 | ``results.json`` | settings and every round: seeds, seats by colour, outcome, status, kills, losses by kind, launches (time, range), hits, misses with reasons, sim time (no wall time) |
-| ``table.md`` | per pairing and seat: W/D/L, W − L per round, win rate, kills, engagement losses (destroyed by a missile), operator errors (crashes without a missile) per round with Wilson 95 % intervals; out of area, exchange ratio, launches, hit rate, mean launch range; per seat over all pairings; miss reasons |
+| ``table.md`` | per pairing and seat: W/D/L, W − L per round, win rate, kills, engagement losses (destroyed by a missile), operator errors (crashes without a missile) per round, with 95 % intervals clustered by geometry (:mod:`~bvr_nodes.analysis.tournament_tables`); out of area, exchange ratio, missiles fired per round, who fired first, hit rate, mean launch range; per seat over all pairings; miss reasons |
 | ``timing.json`` | wall time per round and in all, backend, workers (what differs between runs) |
 | ``acmi/round_<i>.acmi`` | Tacview files of the first game of the first ``--acmi`` pairings |
 
@@ -39,19 +40,23 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
-import gzip
 import io
 import itertools
 import json
-import math
 import os
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from bvr_nodes.analysis.tournament_tables import (  # noqa: F401  (the tables' public names)
+    net_score,
+    read_results,
+    table_md,
+    wilson,
+)
 from bvr_nodes.core.common.config import ConfigError, Scenario, load_scenario
 from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.core.simulation.runner import (
@@ -61,6 +66,7 @@ from bvr_nodes.core.simulation.runner import (
     make_controller,
     run_engagement,
 )
+from bvr_nodes.core.tactics.doctrine_family import MEMBERS
 from bvr_nodes.core.tactics.doctrines import DOCTRINES, DoctrineConfig, keep_in_radius_m
 from bvr_nodes.core.tactics.maneuvers import ManeuverConfig, load_maneuver_config
 from bvr_nodes.core.tactics.tactic_tables import (
@@ -74,11 +80,9 @@ from bvr_nodes.core.weapons.engagement import DESTROYED, OPERATOR_ERROR, OUT_OF_
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.training.parallel import map_jobs, single_thread_torch
 
-SEATS: tuple[str, ...] = ("bayes", "expert", *DOCTRINES)
+SEATS: tuple[str, ...] = ("bayes", "expert", *DOCTRINES, *MEMBERS)
 FORMAT = "bvr_nodes.tournament"
 VERSION = 1
-#: Two-sided 95 % normal quantile of the Wilson score interval.
-Z95 = 1.959963984540054
 RAY_HINT = "Ray is not installed: pip install -r requirements-ray.txt"
 COLOURS = ("red", "blue")
 
@@ -259,159 +263,6 @@ def run_ray(specs: Sequence[RoundSpec], settings: Settings, address: str, worker
 
 
 # --------------------------------------------------------------------------- tables
-
-def read_results(folder: str | Path) -> dict[str, Any]:
-    """The ``results.json`` document of a tournament folder, or its gzipped copy
-    (``results.json.gz``, as runs are kept under ``docs/``); ``FileNotFoundError`` naming the
-    folder if it has neither."""
-    folder = Path(folder)
-    if (folder / "results.json").is_file():
-        return json.loads((folder / "results.json").read_text(encoding="utf-8"))
-    if (folder / "results.json.gz").is_file():
-        return json.loads(gzip.decompress((folder / "results.json.gz").read_bytes()))
-    raise FileNotFoundError(f"{folder}: no results.json or results.json.gz")
-
-
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a proportion ``k / n`` (``(0, 1)`` for ``n = 0``)."""
-    if n <= 0:
-        return 0.0, 1.0
-    p = k / n
-    den = 1.0 + z * z / n
-    centre = (p + z * z / (2.0 * n)) / den
-    half = z * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / den
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
-def net_score(wins: int, draws: int, losses: int, z: float = Z95) -> tuple[float, float, float]:
-    """(mean, low, high) of W − L per round: each round scores +1 / 0 / −1, the interval is
-    the normal one of that mean (``(0, -1, 1)`` without rounds)."""
-    n = wins + draws + losses
-    if n <= 0:
-        return 0.0, -1.0, 1.0
-    mean = (wins - losses) / n
-    var = max((wins + losses) / n - mean * mean, 0.0)
-    half = z * math.sqrt(var / n)
-    return mean, max(-1.0, mean - half), min(1.0, mean + half)
-
-
-def _net(wins: int, draws: int, losses: int) -> str:
-    mean, lo, hi = net_score(wins, draws, losses)
-    return f"{mean:+.2f} [{lo:+.2f}, {hi:+.2f}]"
-
-
-def _rate(k: int, n: int) -> str:
-    lo, hi = wilson(k, n)
-    return f"{k / n if n else 0.0:.2f} [{lo:.2f}, {hi:.2f}]"
-
-
-@dataclasses.dataclass
-class SeatStats:
-    """One seat's figures over a set of rounds (one row of ``table.md``)."""
-
-    rounds: int = 0
-    wins: int = 0
-    draws: int = 0
-    losses: int = 0
-    kills: int = 0
-    destroyed: int = 0
-    operator_errors: int = 0
-    out_of_area: int = 0
-    launches: int = 0
-    hits: int = 0
-    misses: int = 0
-    launch_ranges_m: list[float] = dataclasses.field(default_factory=list)
-    miss_reasons: dict[str, int] = dataclasses.field(default_factory=dict)
-
-    def add(self, r: dict, seat: str) -> None:
-        """Count round ``r`` (a results.json round) for ``seat``."""
-        for colour in COLOURS:
-            if r["seats"][colour] != seat:
-                continue
-            other = COLOURS[1 - COLOURS.index(colour)]
-            self.rounds += 1
-            result = (r["outcome"] or {}).get(colour, "draw")
-            self.wins += result == "win"
-            self.draws += result == "draw"
-            self.losses += result == "loss"
-            # 1v1: the opponent destroyed means one of our missiles did it.
-            self.kills += r["status"][other] == DESTROYED
-            self.destroyed += r["losses"][colour] == DESTROYED
-            self.operator_errors += r["losses"][colour] == OPERATOR_ERROR
-            self.out_of_area += r["losses"][colour] == OUT_OF_AREA
-            own = [x for x in r["launches"] if x["aircraft"] == colour]
-            self.launches += len(own)
-            self.launch_ranges_m += [x["range_m"] for x in own]
-            self.hits += sum(h["aircraft"] == colour for h in r["hits"])
-            for m in r["misses"]:
-                if m["aircraft"] == colour:
-                    self.misses += 1
-                    self.miss_reasons[m["reason"]] = self.miss_reasons.get(m["reason"], 0) + 1
-
-    def row(self) -> list[str]:
-        n = self.rounds
-        if self.destroyed:
-            exchange = f"{self.kills / self.destroyed:.2f}"
-        else:
-            exchange = "inf" if self.kills else "-"
-        mean_range = (f"{sum(self.launch_ranges_m) / len(self.launch_ranges_m) / 1000.0:.1f}"
-                      if self.launch_ranges_m else "-")
-        return [str(n), f"{self.wins}/{self.draws}/{self.losses}",
-                _net(self.wins, self.draws, self.losses), _rate(self.wins, n),
-                _rate(self.kills, n), _rate(self.destroyed, n), _rate(self.operator_errors, n),
-                f"{self.out_of_area / n if n else 0.0:.2f}", exchange,
-                f"{self.launches / n if n else 0.0:.2f}",
-                _rate(self.hits, self.launches) if self.launches else "-", mean_range]
-
-
-STAT_HEADER = ["rounds", "W/D/L", "W − L / round [95 %]", "win rate [95 %]", "kills / round [95 %]",
-               "engagement losses / round [95 %]", "operator errors / round [95 %]",
-               "out of area / round", "exchange ratio", "launches / round", "hit rate [95 %]",
-               "mean launch range km"]
-
-
-def _markdown(header: list[str], rows: Iterable[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows]) + "\n"
-
-
-def table_md(doc: dict) -> str:
-    """``table.md`` of a results.json document (a pure function of it)."""
-    st = doc["settings"]
-    rounds = doc["rounds"]
-    seats = st["seats"]
-    pairings = list(dict.fromkeys(tuple(r["pairing"]) for r in rounds))
-    per_pair = []
-    for a, b in pairings:
-        rs = [r for r in rounds if tuple(r["pairing"]) == (a, b)]
-        for seat in (a, b):
-            s = SeatStats()
-            for r in rs:
-                s.add(r, seat)
-            per_pair.append([f"{a} vs {b}", seat, *s.row()])
-    overall, reasons = [], []
-    for seat in seats:
-        s = SeatStats()
-        for r in rounds:
-            s.add(r, seat)
-        overall.append([seat, *s.row()])
-        why = ", ".join(f"{k} {v}" for k, v in sorted(s.miss_reasons.items())) or "-"
-        unresolved = s.launches - s.hits - s.misses
-        reasons.append([seat, str(s.launches), str(s.hits), why, str(unresolved)])
-    head = (f"# bvr-tournament: {', '.join(seats)}; {st['rounds']} rounds per pairing, "
-            f"seeds {st['seed']}..{st['seed'] + max(st['rounds'] - 1, 0) // 2} (each geometry "
-            f"flown with both colour assignments), {st['max_time_s']:g} s, controller "
-            f"{st['controller']}\n\n"
-            "Rates per round with Wilson 95 % intervals; W − L per round (a win +1, a loss −1) "
-            "with the normal 95 % interval of its mean. Engagement loss: destroyed by a "
-            "missile; operator error: crashed without one; exchange ratio: kills / engagement "
-            "losses; hit rate: hits / launches.\n")
-    return (head + "\n## Per pairing\n\n" + _markdown(["pairing", "seat", *STAT_HEADER], per_pair)
-            + "\n## Per seat, all pairings\n\n" + _markdown(["seat", *STAT_HEADER], overall)
-            + "\n## Missiles\n\n"
-            + _markdown(["seat", "launches", "hits", "misses by reason",
-                         "in flight at the end (the round ended first)"], reasons))
-
 
 # --------------------------------------------------------------------------- command line
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 import reprlib
 import typing
 from dataclasses import dataclass, field
@@ -34,6 +35,19 @@ MAX_CONFIG_NODES = 10_000
 MAX_CONFIG_DEPTH = 32
 #: Longest rendering of a value inside an error message (characters).
 MAX_SHOWN_CHARS = 80
+#: Most aircraft in one scenario: each AI aircraft is three node processes (situation,
+#: tactics, actor), so 16 already make a graph of ~50 processes.
+MAX_AIRCRAFT = 16
+#: An aircraft name is a ROS name token (its namespace ``/<name>``): a letter, then letters,
+#: digits or single underscores, at most 32 characters.
+AIRCRAFT_NAME = re.compile(r"[A-Za-z](?:_?[A-Za-z0-9])*")
+AIRCRAFT_NAME_MAX = 32
+#: Namespaces the graph itself uses (``/engagement/events``, ``/simulator/stats``, ...): an
+#: aircraft of that name would publish into them.
+RESERVED_NAMES = ("clock", "engagement", "visualization", "simulator", "rosout",
+                  "parameter_events")
+#: A JSBSim model is a folder name under its aircraft directory, never a path.
+MODEL_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 
 
 class ConfigError(ValueError):
@@ -107,6 +121,21 @@ class _BoundedLoader(yaml.SafeLoader):
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
+
+    def construct_mapping(self, node: yaml.Node, deep: bool = False) -> Any:
+        # PyYAML keeps the last of two equal keys silently: a second ``seed:`` would win.
+        if isinstance(node, yaml.MappingNode):
+            first: dict[Any, int] = {}
+            for key_node, _ in node.value:
+                if not isinstance(key_node, yaml.ScalarNode):
+                    continue
+                key = self.construct_object(key_node)
+                if key in first:
+                    raise _Refused(None, None, f"duplicate key {shown(key, 40)} (first on line "
+                                   f"{first[key] + 1}); each key may appear once",
+                                   key_node.start_mark)
+                first[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep)
 
     def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
         try:
@@ -193,6 +222,21 @@ class AircraftConfig:
     model: str = "f16"
     coalition: str = field(default="red", metadata={"choices": ("red", "blue")})
     ai: bool = True
+
+    def __post_init__(self) -> None:
+        # Checked here, before any process starts: ROS would refuse the name only once a
+        # node builds its topics (an RCLError traceback), and a model path could leave
+        # JSBSim's aircraft folder.
+        if not (len(self.name) <= AIRCRAFT_NAME_MAX and AIRCRAFT_NAME.fullmatch(self.name)):
+            raise ConfigError(f"name: {shown(self.name)} is not a ROS name token (a letter, "
+                              f"then letters, digits or single underscores, at most "
+                              f"{AIRCRAFT_NAME_MAX} characters)")
+        if self.name.lower() in RESERVED_NAMES:
+            raise ConfigError(f"name: {self.name!r} is a namespace the graph uses itself "
+                              f"(reserved: {', '.join(RESERVED_NAMES)})")
+        if not MODEL_NAME.fullmatch(self.model) or ".." in self.model:
+            raise ConfigError(f"model: {shown(self.model)} is not a JSBSim model name (a "
+                              "folder of JSBSim's aircraft directory, such as 'f16'; no path)")
 
 
 @dataclass(frozen=True)
@@ -351,6 +395,14 @@ class SensorsConfig:
     | radar_angle_sigma_deg | deg | 1-sigma Gaussian noise on azimuth and elevation |
     | radar_velocity_sigma_mps | m/s | 1-sigma Gaussian noise per ENU velocity component |
     | mwr_range_m | m | an opponent missile with active seeker closer than this raises a warning |
+    | rwr_launch_share | - | share of opponent launches the radar warning receiver indicates (one seeded draw per missile) |
+    | rwr_launch_hold_s | s | how long a launch indication stays on |
+    | threat_shot_rate_per_s | 1/s | shot belief: assumed rate of fire of an emitter that holds us inside its range |
+    | threat_missile_speed_mps | m/s | shot belief: mean missile speed over a flight (time of flight = range / this) |
+    | threat_memory_s | s | shot belief: longest time an assumed shot stays in the air |
+    | threat_default_range_m | m | shot belief: launch range assumed for an emitter never tracked |
+
+    The RWR and the shot belief: :mod:`bvr_nodes.core.sensing.threat`.
     """
 
     # APG-68-class radar: open sources give ~40-50 NM against a fighter-size target.
@@ -365,6 +417,17 @@ class SensorsConfig:
     radar_velocity_sigma_mps: float = field(default=0.0, metadata=_range(0.0, 200.0))
     # An RWR hears an active seeker well before it arrives; 30 km > seeker range (rationale).
     mwr_range_m: float = field(default=30000.0, metadata=_range(100.0, 500000.0))
+    # Many RWRs flag a launch from the shooter's radar mode change or the missile's uplink, but
+    # not every one: half, so that a silent sky is evidence, not proof.
+    rwr_launch_share: float = field(default=0.5, metadata=_range(0.0, 1.0))
+    rwr_launch_hold_s: float = field(default=2.0, metadata=_range(0.2, 60.0))
+    # Timeline discipline: inside the threat's range with its radar on us, a shot within ~4 s.
+    threat_shot_rate_per_s: float = field(default=0.25, metadata=_range(0.0, 10.0))
+    # Fly-outs of the missile model (bvr-missile-defence): 30-40 km head-on flights average
+    # about 800 m/s over the ground.
+    threat_missile_speed_mps: float = field(default=800.0, metadata=_range(100.0, 3000.0))
+    threat_memory_s: float = field(default=90.0, metadata=_range(1.0, 600.0))
+    threat_default_range_m: float = field(default=40000.0, metadata=_range(1000.0, 500000.0))
 
 
 @dataclass(frozen=True)
@@ -464,6 +527,9 @@ class Scenario:
         names = [a.name for a in self.aircraft]
         if not names:
             raise ConfigError("aircraft: at least one aircraft is required")
+        if len(names) > MAX_AIRCRAFT:
+            raise ConfigError(f"aircraft: {len(names)} aircraft, more than the {MAX_AIRCRAFT} "
+                              "a scenario may hold")
         if len(set(names)) != len(names):
             raise ConfigError(f"aircraft: names must be unique, got {shown(names)}")
 
@@ -531,7 +597,10 @@ def from_dict(cls: type, data: Any, path: str = "") -> Any:
         if choices and value not in choices:
             raise ConfigError(f"{key}: {shown(value)} is not one of {choices}")
         kwargs[name] = value
-    return cls(**kwargs)
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:  # a check across keys (__post_init__): name where it is
+        raise ConfigError(f"{prefix}{exc}") from None
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:

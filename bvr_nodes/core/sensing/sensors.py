@@ -20,6 +20,12 @@ are NaN (no radar track → no target position), never zero.
 | launch_cue | 0/1 | track inside own launch zone (launch-zone table), a missile left, launch interval elapsed (L) |
 | missiles_left | count | own missiles not yet fired |
 | contact | 0/1 | a live opponent has been in contact: tracked at least once since the start, and not shot down by an own missile since (C, a tenth network parent: deviation) |
+| rwr_tracked | 0/1 | radar warning receiver: an opponent's radar holds us (its track is on us) |
+| rwr_bearing_rad | rad | compass bearing to the nearest such emitter (NaN if none) |
+| rwr_launch | 0/1 | RWR launch indication: an opponent launch at us, for ``rwr_launch_share`` of launches, shown ``rwr_launch_hold_s`` |
+| rwr_launch_bearing_rad | rad | compass bearing to the shooter of the indicated launch (NaN if none) |
+| threat_shot_probability | - | shot belief: P(an opponent missile is in the air at us) from the RWR, the launch indications, own track of the emitter and the warning (:mod:`~bvr_nodes.core.sensing.threat`) |
+| threat_time_to_impact_s | s | shot belief: estimated time to impact of the soonest believed missile (NaN: none believed) |
 
 Sensor models (parameters in :class:`~bvr_nodes.core.common.config.SensorsConfig`):
 
@@ -30,6 +36,8 @@ Sensor models (parameters in :class:`~bvr_nodes.core.common.config.SensorsConfig
 | datalink | own missiles not yet locked on by their seeker need midcourse support (G); G_az points at the oldest |
 | area | own position inside the operational area (:mod:`bvr_nodes.core.weapons.engagement`) |
 | launch cue | computed by the rules: track inside the launch zone (R_max or R_ne of the table swept from the missile model), missile left, launch interval elapsed; advice only, the world lets a pilot fire at any track |
+| radar warning receiver | hears every opponent radar whose track is on this aircraft (no range limit of its own: the emitter's radar range is the limit); bearing of the nearest; a launch indication for a seeded share of launches (:mod:`~bvr_nodes.core.sensing.threat`) |
+| shot belief | :class:`~bvr_nodes.core.sensing.threat.ShotBelief` over the RWR, own track and the warning: a probability and a time to impact, from own observations only |
 | contact | the world's memory of this aircraft's radar: set by its first track of an opponent, cleared when one of its own missiles hits the tracked opponent (the missile's datalink reports the hit), so it tells the start of a round and the time after a kill from a search for a lost track |
 
 What the missile-warning receiver hears (W, M_az): a radar warner detects emitters, so it hears
@@ -84,6 +92,12 @@ class SensorReport(NamedVector):
     launch_cue: bool = False
     missiles_left: int = 0
     contact: bool = False
+    rwr_tracked: bool = False
+    rwr_bearing_rad: float = NAN
+    rwr_launch: bool = False
+    rwr_launch_bearing_rad: float = NAN
+    threat_shot_probability: float = 0.0
+    threat_time_to_impact_s: float = NAN
 
 
 @dataclass(frozen=True, slots=True)
@@ -186,10 +200,12 @@ def nearest_bearing(own: AircraftState, pos: np.ndarray, max_range_m: float = ma
 def build_report(time_s: float, own: AircraftState, track: RadarTrack | None,
                  mwr_bearing_rad: float, guided_bearing_rad: float, datalink_active: bool,
                  inside_area: bool, launch_cue: bool, missiles_left: int,
-                 contact: bool = False) -> SensorReport:
+                 contact: bool = False, threat: typing.Mapping[str, float] | None = None
+                 ) -> SensorReport:
     """Assemble a :class:`SensorReport` from the sensor outputs (NaN where nothing is known);
-    ``contact`` is the world's memory (module table), which a track sets."""
-    common = {
+    ``contact`` is the world's memory (module table), which a track sets; ``threat`` the
+    ``rwr_*`` and ``threat_*`` fields (absent: nothing heard)."""
+    common = {**(threat or {}),
         "time_s": time_s, "mwr_warning": math.isfinite(mwr_bearing_rad),
         "missile_bearing_rad": mwr_bearing_rad, "datalink_active": datalink_active,
         "guided_missile_bearing_rad": guided_bearing_rad, "inside_area": inside_area,

@@ -40,6 +40,16 @@ Extra fields the maneuver library needs (the tactics node sees only ``<ac>/situa
 | ``guided_missile_bearing_rad`` | rad | G_az, compass bearing to own guided missile (NaN: none) |
 | ``missiles_left`` | count | own missiles not yet fired |
 
+Threat awareness (:mod:`~bvr_nodes.core.sensing.threat`; inputs beyond the paper's, a deviation):
+
+| symbol | field | unit | definition |
+| --- | --- | --- | --- |
+| T | ``t_threat`` | 0/1 | a shot at us is probably in the air: ``threat_shot_probability`` ≥ :data:`THREAT_THRESHOLD` (a heard seeker, W, counts) |
+| | ``threat_shot_probability`` | - | the shot belief (sensors) |
+| | ``threat_time_to_impact_s`` | s | its estimated time to impact (NaN: no threat) |
+| | ``rwr_bearing_rad`` | rad | compass bearing to the emitter that holds us (NaN: none) |
+| | ``rwr_launch`` | 0/1 | a launch indication is shown |
+
 Reading of the paper (section 2.2 and Fig. 3) and deviations:
 
 - φA and φT are the two "relative heading angles" of Fig. 3, both measured from each aircraft's
@@ -92,6 +102,8 @@ ALTITUDE_SCALE_M = 10_000.0
 SPEED_SCALE_MPS = 340.0
 #: Mean Earth radius for the tangent-plane curvature correction of ΔH.
 EARTH_RADIUS_M = 6_371_000.0
+#: P(a shot in the air) from which T is set: a shot more likely than not.
+THREAT_THRESHOLD = 0.5
 #: Below this horizontal speed a velocity has no usable direction; use the nose heading.
 _MIN_TRACK_SPEED_MPS = 1.0
 
@@ -128,6 +140,11 @@ class Situation(NamedVector):
     missile_bearing_rad: float = NAN
     guided_missile_bearing_rad: float = NAN
     missiles_left: int = 0
+    t_threat: bool = False
+    threat_shot_probability: float = 0.0
+    threat_time_to_impact_s: float = NAN
+    rwr_bearing_rad: float = NAN
+    rwr_launch: bool = False
 
 
 SITUATION_FIELDS: tuple[str, ...] = Situation.field_names()
@@ -223,4 +240,9 @@ def assess(own: AircraftState, report: SensorReport) -> Situation:
         missile_bearing_rad=report.missile_bearing_rad,
         guided_missile_bearing_rad=report.guided_missile_bearing_rad,
         missiles_left=int(report.missiles_left),
+        t_threat=bool(report.threat_shot_probability >= THREAT_THRESHOLD),
+        threat_shot_probability=report.threat_shot_probability,
+        threat_time_to_impact_s=report.threat_time_to_impact_s,
+        rwr_bearing_rad=report.rwr_bearing_rad,
+        rwr_launch=bool(report.rwr_launch),
     )

@@ -48,6 +48,8 @@ from bvr_nodes.core.flight.aircraft import (
 )
 from bvr_nodes.core.sensing import sensors
 from bvr_nodes.core.sensing.sensors import RadarTrack, SensorReport
+from bvr_nodes.core.sensing.situation import EARTH_RADIUS_M
+from bvr_nodes.core.sensing.threat import ShotBelief, ThreatParams
 from bvr_nodes.core.weapons import engagement
 from bvr_nodes.core.weapons.launch_zones import LaunchZones, default_zones, load_zones
 from bvr_nodes.core.weapons.missile import MissileBank, MissileState
@@ -149,6 +151,14 @@ class World:
         self._outside_since: dict[str, float | None] = dict.fromkeys(self.names)
         # Sensor memory (SensorReport.contact): a live opponent tracked since the start.
         self._contact = dict.fromkeys(self.names, False)
+        # RWR launch indications by target: (launch time, shooter), and the shot beliefs.
+        self._indications: dict[str, list[tuple[float, str]]] = {n: [] for n in self.names}
+        self._new_indication = dict.fromkeys(self.names, False)
+        cfg = self.scenario.sensors
+        params = ThreatParams(cfg.threat_shot_rate_per_s, cfg.rwr_launch_share,
+                              cfg.threat_missile_speed_mps, cfg.threat_memory_s,
+                              cfg.threat_default_range_m, cfg.mwr_range_m)
+        self._beliefs = {n: ShotBelief(params) for n in self.names}
         rules = self.scenario.rules
         for i, ac in enumerate(self.scenario.aircraft):
             ic = InitialConditions(ac.lat_deg, ac.lon_deg, ac.altitude_m,
@@ -264,6 +274,11 @@ class World:
             out.append(Event(t0, "launch", name, {
                 "missile_id": mid, "target": track.target, "range_m": round(track.range_m, 1),
                 "missiles_left": self.missiles_left[name]}))
+            # Its own stream (seed, missile id): the radar-noise stream stays as it was.
+            draw = np.random.default_rng((self.scenario.seed, mid, 0x525752)).random()
+            if draw < self.scenario.sensors.rwr_launch_share:
+                self._indications[track.target].append((t0, name))
+                self._new_indication[track.target] = True
 
     def _launch_refusal(self, name: str, t0: float) -> str | None:
         """Why a trigger pull of ``name`` now launches nothing, or ``None`` if it launches.
@@ -327,7 +342,7 @@ class World:
         self._track_pv = np.zeros((6, len(self.names)))
         seekers = bank.n and bool(np.count_nonzero(bank.seeker_on))
         unlocked = bank.n and bool(np.count_nonzero(~bank.locked))
-        for i, name in enumerate(self.names):
+        for name in self.names:
             own = self.states[name]
             track = None
             if self.alive[name]:
@@ -339,6 +354,9 @@ class World:
                     if tr is not None and (track is None or tr.range_m < track.range_m):
                         track = tr
             self._tracks[name] = track
+        for i, name in enumerate(self.names):
+            own = self.states[name]
+            track = self._tracks[name]
             if track is not None:
                 self._contact[name] = True
                 self._track_of[i] = self._index[track.target]
@@ -363,7 +381,45 @@ class World:
             self._reports[name] = sensors.build_report(
                 t, own, track, mwr, guided, supporting,
                 engagement.inside_area(own.east_m, own.north_m, rules), cue,
-                self.missiles_left[name], self._contact[name])
+                self.missiles_left[name], self._contact[name],
+                self._threat(name, own, track, math.isfinite(mwr)))
+
+    def _threat(self, name: str, own: AircraftState, track: RadarTrack | None,
+                warned: bool) -> dict[str, float]:
+        """The RWR and shot-belief fields of ``name``'s report (:mod:`~bvr_nodes.core.sensing.threat`):
+        opponents whose radar track is on it, the launch indications, own track of the emitter."""
+        t, cfg = self.time_s, self.scenario.sensors
+        emitters = [o for o, tr in self._tracks.items()
+                    if tr is not None and tr.target == name and self.alive[o]]
+        rwr_bearing = sensors.nearest_bearing(
+            own, np.array([[self.states[o].east_m, self.states[o].north_m,
+                            self.states[o].up_m] for o in emitters]).reshape(-1, 3).T)
+        shown = [(t0, o) for t0, o in self._indications[name] if t - t0 < cfg.rwr_launch_hold_s]
+        self._indications[name] = shown
+        launch_bearing = math.nan
+        if shown:
+            s = self.states[shown[-1][1]]
+            launch_bearing = frames.bearing_of_enu_vector(s.east_m - own.east_m,
+                                                          s.north_m - own.north_m)
+        # Own track of an emitter gives its range and its missile's reach at us (nose on).
+        emitter_range = threat_range = math.nan
+        if track is not None and track.target in emitters:
+            emitter_range = track.range_m
+            speed = math.sqrt(track.v_east_mps ** 2 + track.v_north_mps ** 2
+                              + track.v_up_mps ** 2)
+            # Its altitude as the situation's ΔH reads it (tangent-plane curvature corrected).
+            altitude = own.altitude_m + track.up_m - own.up_m + (
+                track.east_m ** 2 + track.north_m ** 2 - own.east_m ** 2 - own.north_m ** 2
+            ) / (2.0 * EARTH_RADIUS_M)
+            threat_range = self.zones.r_max_m(altitude, speed, 0.0)
+        new = self._new_indication[name]
+        self._new_indication[name] = False
+        est = self._beliefs[name].update(t, bool(emitters) and self.alive[name], emitter_range,
+                                         threat_range, new, warned)
+        return {"rwr_tracked": bool(emitters), "rwr_bearing_rad": rwr_bearing,
+                "rwr_launch": bool(shown), "rwr_launch_bearing_rad": launch_bearing,
+                "threat_shot_probability": est.shot_probability,
+                "threat_time_to_impact_s": est.time_to_impact_s}
 
     def _decide(self, t1: float, out: list[Event]) -> None:
         if self._alive_arr.all() and t1 < self.scenario.max_time_s - 1e-9:

@@ -493,7 +493,14 @@ _CLASSES: dict[str, type[Doctrine]] = {c.NAME: c for c in (Aggressive, Disciplin
 
 
 def make_doctrine(name: str, config: DoctrineConfig | None = None) -> Doctrine:
-    """The doctrine called ``name`` (one of :data:`DOCTRINES`); ``ValueError`` otherwise."""
+    """The doctrine called ``name``: one of :data:`DOCTRINES` or a member of the parametric
+    family (:mod:`~bvr_nodes.core.tactics.doctrine_family`, ``test-0``); ``ValueError``
+    otherwise."""
+    from bvr_nodes.core.tactics import doctrine_family  # it builds on this module
+
+    if doctrine_family.is_member(name):
+        return doctrine_family.FamilyDoctrine(name, config)
     if name not in _CLASSES:
-        raise ValueError(f"doctrine: {name!r} is not one of {DOCTRINES}")
+        raise ValueError(f"doctrine: {name!r} is not one of {DOCTRINES} or a family member "
+                         f"({', '.join(doctrine_family.SETS)}-<i>)")
     return _CLASSES[name](config)

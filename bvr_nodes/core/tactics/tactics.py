@@ -14,7 +14,7 @@ Policies:
 | --- | --- | --- |
 | ``bayes`` | the network's, full / partial (NaN inputs left out) or, with ``soft_evidence``, the four scores as membership degrees (virtual evidence) | the fitted network's runtime tables (:class:`~bvr_nodes.core.tactics.tactic_tables.TacticTables`, numpy only) or a :class:`~bvr_nodes.core.tactics.bayes.TacticSelector` (same posterior) |
 | ``expert`` | 1 on the expert's maneuver, 0 elsewhere | nothing |
-| ``aggressive``, ``disciplined``, ``defensive`` | 1 on the doctrine's maneuver (:mod:`~bvr_nodes.core.tactics.doctrines`); the doctrine also flies it (its own maneuver parameters, shot rule, keep-in) | a :class:`~bvr_nodes.core.tactics.doctrines.DoctrineConfig` (the operational area) |
+| ``aggressive``, ``disciplined``, ``defensive``, a family member (``league-0`` … ``test-5``: :mod:`~bvr_nodes.core.tactics.doctrine_family`) | 1 on the doctrine's maneuver (:mod:`~bvr_nodes.core.tactics.doctrines`); the doctrine also flies it (its own maneuver parameters, shot rule, keep-in) | a :class:`~bvr_nodes.core.tactics.doctrines.DoctrineConfig` (the operational area) |
 
 Out of missiles (``disengage_when_empty``, ``bayes`` and ``expert``; the doctrines always do):
 an aircraft with no missile left and none under support
@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from bvr_nodes.core.sensing.situation import Situation
-from bvr_nodes.core.tactics import doctrines, expert
+from bvr_nodes.core.tactics import doctrine_family, doctrines, expert
 from bvr_nodes.core.tactics.maneuvers import (
     MANEUVER_NAMES,
     MANEUVERS,
@@ -61,7 +61,7 @@ from bvr_nodes.core.tactics.maneuvers import (
 )
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 
-POLICIES: tuple[str, ...] = ("bayes", "expert", *doctrines.DOCTRINES)
+POLICIES: tuple[str, ...] = ("bayes", "expert", *doctrines.DOCTRINES, *doctrine_family.MEMBERS)
 NS_PER_S = 1_000_000_000
 #: Limits of the gate parameters (the node declares the same ranges).
 DECISION_PERIOD_RANGE_S = (0.0, 600.0)
@@ -194,7 +194,7 @@ class Tactician:
         self.soft_evidence = bool(soft_evidence)
         self.doctrine_config = doctrine_config or doctrines.DoctrineConfig()
         self.doctrine = (doctrines.make_doctrine(policy, self.doctrine_config)
-                         if policy in doctrines.DOCTRINES else None)
+                         if policy not in ("bayes", "expert") else None)
         # Unset: as the network says it is flown (its metadata), else off / the defaults.
         flies = getattr(self.selector, "metadata", None) or {}
         if self.doctrine is not None:

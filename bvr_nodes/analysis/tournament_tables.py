@@ -1,0 +1,251 @@
+"""The tournament's tables: per-seat figures over rounds, with intervals clustered by geometry.
+
+A geometry (one seed) is flown twice, once per colour assignment, so its two rounds are not
+independent: the independent unit is the geometry. Every interval here treats it so:
+
+| figure | interval |
+| --- | --- |
+| a rate (win rate, kills, losses per round, hit rate) | Wilson 95 % on the effective sample size n / deff, deff = the design effect of clustering by geometry (the cluster-robust variance of the mean over the binomial one, at least 1) |
+| W − L per round | normal 95 % interval of the mean with the cluster-robust variance |
+
+Columns beyond W/D/L: missiles fired per round, and in what share of the rounds with a launch
+the seat fired first (who shot first decides most exchanges).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gzip
+import json
+import math
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from bvr_nodes.core.weapons.engagement import DESTROYED, OPERATOR_ERROR, OUT_OF_AREA
+
+#: Two-sided 95 % normal quantile.
+Z95 = 1.959963984540054
+COLOURS = ("red", "blue")
+
+
+def read_results(folder: str | Path) -> dict[str, Any]:
+    """The ``results.json`` document of a tournament folder, or its gzipped copy
+    (``results.json.gz``); ``FileNotFoundError`` naming the folder if it has neither."""
+    folder = Path(folder)
+    if (folder / "results.json").is_file():
+        return json.loads((folder / "results.json").read_text(encoding="utf-8"))
+    if (folder / "results.json.gz").is_file():
+        return json.loads(gzip.decompress((folder / "results.json.gz").read_bytes()))
+    raise FileNotFoundError(f"{folder}: no results.json or results.json.gz")
+
+
+def wilson(k: float, n: float, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a proportion ``k / n`` (``(0, 1)`` for ``n = 0``); ``n`` may be
+    an effective sample size (not an integer)."""
+    if n <= 0:
+        return 0.0, 1.0
+    p = k / n
+    den = 1.0 + z * z / n
+    centre = (p + z * z / (2.0 * n)) / den
+    half = z * math.sqrt(max(p * (1.0 - p), 0.0) / n + z * z / (4.0 * n * n)) / den
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def clustered_mean(values: Sequence[float], clusters: Sequence[int]
+                   ) -> tuple[float, float]:
+    """(mean, its cluster-robust variance) of ``values`` grouped by ``clusters`` (CR1: the
+    G / (G − 1) small-sample factor); variance 0 with fewer than two clusters."""
+    n = len(values)
+    if n == 0:
+        return 0.0, 0.0
+    mean = sum(values) / n
+    sums: dict[int, float] = {}
+    for v, c in zip(values, clusters):
+        sums[c] = sums.get(c, 0.0) + (v - mean)
+    g = len(sums)
+    if g < 2:
+        return mean, 0.0
+    return mean, sum(x * x for x in sums.values()) / (n * n) * g / (g - 1)
+
+
+def clustered_rate(values: Sequence[float], clusters: Sequence[int],
+                   z: float = Z95) -> tuple[float, float, float]:
+    """(rate, low, high) of 0/1 ``values``: Wilson on n / deff (module table)."""
+    n = len(values)
+    if n == 0:
+        return 0.0, 0.0, 1.0
+    p, var = clustered_mean(values, clusters)
+    binomial = p * (1.0 - p) / n
+    deff = max(var / binomial, 1.0) if binomial > 0.0 else 1.0
+    lo, hi = wilson(p * n / deff, n / deff, z)
+    return p, lo, hi
+
+
+def net_score(wins: int, draws: int, losses: int, z: float = Z95,
+              clusters: Sequence[int] | None = None) -> tuple[float, float, float]:
+    """(mean, low, high) of W − L per round (+1 / 0 / −1 a round): the normal interval of the
+    mean, cluster-robust when ``clusters`` gives each round's geometry in the order wins,
+    draws, losses (``(0, -1, 1)`` without rounds)."""
+    n = wins + draws + losses
+    if n <= 0:
+        return 0.0, -1.0, 1.0
+    if clusters is None:
+        mean = (wins - losses) / n
+        var = max((wins + losses) / n - mean * mean, 0.0) / n
+    else:
+        mean, var = clustered_mean([1.0] * wins + [0.0] * draws + [-1.0] * losses, clusters)
+    half = z * math.sqrt(var)
+    return mean, max(-1.0, mean - half), min(1.0, mean + half)
+
+
+def _fmt_rate(values: Sequence[float], clusters: Sequence[int]) -> str:
+    p, lo, hi = clustered_rate(values, clusters)
+    return f"{p:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+@dataclasses.dataclass
+class SeatStats:
+    """One seat's figures over a set of rounds (one row of ``table.md``): per round it
+    keeps the geometry (cluster) and each 0/1 or count figure."""
+
+    seeds: list[int] = dataclasses.field(default_factory=list)
+    score: list[float] = dataclasses.field(default_factory=list)  # +1 win, 0 draw, -1 loss
+    kills: list[float] = dataclasses.field(default_factory=list)
+    destroyed: list[float] = dataclasses.field(default_factory=list)
+    operator_errors: list[float] = dataclasses.field(default_factory=list)
+    out_of_area: int = 0
+    launches: list[int] = dataclasses.field(default_factory=list)
+    first_shot: list[tuple[int, float]] = dataclasses.field(default_factory=list)
+    shot_hits: list[tuple[int, float]] = dataclasses.field(default_factory=list)
+    launch_ranges_m: list[float] = dataclasses.field(default_factory=list)
+    miss_reasons: dict[str, int] = dataclasses.field(default_factory=dict)
+    misses: int = 0
+
+    @property
+    def rounds(self) -> int:
+        return len(self.seeds)
+
+    def add(self, r: dict, seat: str) -> None:
+        """Count round ``r`` (a results.json round) for ``seat``."""
+        for colour in COLOURS:
+            if r["seats"][colour] != seat:
+                continue
+            other = COLOURS[1 - COLOURS.index(colour)]
+            seed = int(r["seed"])
+            self.seeds.append(seed)
+            result = (r["outcome"] or {}).get(colour, "draw")
+            self.score.append({"win": 1.0, "loss": -1.0}.get(result, 0.0))
+            # 1v1: the opponent destroyed means one of our missiles did it.
+            self.kills.append(float(r["status"][other] == DESTROYED))
+            self.destroyed.append(float(r["losses"][colour] == DESTROYED))
+            self.operator_errors.append(float(r["losses"][colour] == OPERATOR_ERROR))
+            self.out_of_area += r["losses"][colour] == OUT_OF_AREA
+            own = [x for x in r["launches"] if x["aircraft"] == colour]
+            self.launches.append(len(own))
+            self.launch_ranges_m += [x["range_m"] for x in own]
+            if r["launches"]:
+                first = min(r["launches"], key=lambda x: (x["time_s"], x["missile_id"]))
+                self.first_shot.append((seed, float(first["aircraft"] == colour)))
+            hit_ids = {h["missile_id"] for h in r["hits"] if h["aircraft"] == colour}
+            self.shot_hits += [(seed, float(x["missile_id"] in hit_ids)) for x in own]
+            for m in r["misses"]:
+                if m["aircraft"] == colour:
+                    self.misses += 1
+                    self.miss_reasons[m["reason"]] = self.miss_reasons.get(m["reason"], 0) + 1
+
+    @property
+    def wins(self) -> int:
+        return sum(s > 0 for s in self.score)
+
+    @property
+    def draws(self) -> int:
+        return sum(s == 0 for s in self.score)
+
+    @property
+    def losses(self) -> int:
+        return sum(s < 0 for s in self.score)
+
+    @property
+    def hits(self) -> int:
+        return int(sum(h for _, h in self.shot_hits))
+
+    def row(self) -> list[str]:
+        n, seeds = self.rounds, self.seeds
+        kills, lost = sum(self.kills), sum(self.destroyed)
+        exchange = f"{kills / lost:.2f}" if lost else ("inf" if kills else "-")
+        mean_range = (f"{sum(self.launch_ranges_m) / len(self.launch_ranges_m) / 1000.0:.1f}"
+                      if self.launch_ranges_m else "-")
+        mean, lo, hi = net_score(0, 0, 0) if not n else _net_of(self.score, seeds)
+        first = (_fmt_rate([f for _, f in self.first_shot], [s for s, _ in self.first_shot])
+                 if self.first_shot else "-")
+        hit_rate = (_fmt_rate([h for _, h in self.shot_hits], [s for s, _ in self.shot_hits])
+                    if self.shot_hits else "-")
+        return [str(n), f"{self.wins}/{self.draws}/{self.losses}",
+                f"{mean:+.2f} [{lo:+.2f}, {hi:+.2f}]",
+                _fmt_rate([float(s > 0) for s in self.score], seeds),
+                _fmt_rate(self.kills, seeds), _fmt_rate(self.destroyed, seeds),
+                _fmt_rate(self.operator_errors, seeds),
+                f"{self.out_of_area / n if n else 0.0:.2f}", exchange,
+                f"{sum(self.launches) / n if n else 0.0:.2f}", first, hit_rate, mean_range]
+
+
+def _net_of(score: Sequence[float], seeds: Sequence[int]) -> tuple[float, float, float]:
+    mean, var = clustered_mean(score, seeds)
+    half = Z95 * math.sqrt(var)
+    return mean, max(-1.0, mean - half), min(1.0, mean + half)
+
+
+STAT_HEADER = ["rounds", "W/D/L", "W − L / round [95 %]", "win rate [95 %]",
+               "kills / round [95 %]", "engagement losses / round [95 %]",
+               "operator errors / round [95 %]", "out of area / round", "exchange ratio",
+               "missiles fired / round", "fired first [95 %]", "hit rate [95 %]",
+               "mean launch range km"]
+
+
+def _markdown(header: list[str], rows: Iterable[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows]) + "\n"
+
+
+def seat_stats(rounds: Iterable[dict], seat: str) -> SeatStats:
+    """``seat``'s :class:`SeatStats` over ``rounds``."""
+    s = SeatStats()
+    for r in rounds:
+        s.add(r, seat)
+    return s
+
+
+def table_md(doc: dict) -> str:
+    """``table.md`` of a results.json document (a pure function of it)."""
+    st = doc["settings"]
+    rounds = doc["rounds"]
+    seats = st["seats"]
+    pairings = list(dict.fromkeys(tuple(r["pairing"]) for r in rounds))
+    per_pair = []
+    for a, b in pairings:
+        rs = [r for r in rounds if tuple(r["pairing"]) == (a, b)]
+        for seat in (a, b):
+            per_pair.append([f"{a} vs {b}", seat, *seat_stats(rs, seat).row()])
+    overall, reasons = [], []
+    for seat in seats:
+        s = seat_stats(rounds, seat)
+        overall.append([seat, *s.row()])
+        why = ", ".join(f"{k} {v}" for k, v in sorted(s.miss_reasons.items())) or "-"
+        unresolved = sum(s.launches) - s.hits - s.misses
+        reasons.append([seat, str(sum(s.launches)), str(s.hits), why, str(unresolved)])
+    head = (f"# bvr-tournament: {', '.join(seats)}; {st['rounds']} rounds per pairing, "
+            f"seeds {st['seed']}..{st['seed'] + max(st['rounds'] - 1, 0) // 2} (each geometry "
+            f"flown with both colour assignments), {st['max_time_s']:g} s, controller "
+            f"{st['controller']}\n\n"
+            "Intervals are 95 % and clustered by geometry (its two colour games are one unit): "
+            "rates Wilson on the effective sample size, W − L per round (a win +1, a loss −1) "
+            "the cluster-robust normal interval. Engagement loss: destroyed by a missile; "
+            "operator error: crashed without one; exchange ratio: kills / engagement losses; "
+            "fired first: share of the rounds with a launch in which the seat launched first; "
+            "hit rate: hits / launches.\n")
+    return (head + "\n## Per pairing\n\n" + _markdown(["pairing", "seat", *STAT_HEADER], per_pair)
+            + "\n## Per seat, all pairings\n\n" + _markdown(["seat", *STAT_HEADER], overall)
+            + "\n## Missiles\n\n"
+            + _markdown(["seat", "launches", "hits", "misses by reason",
+                         "in flight at the end (the round ended first)"], reasons))

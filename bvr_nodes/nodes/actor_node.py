@@ -7,6 +7,7 @@ Topics (relative: ``actor_node --ros-args -r __ns:=/red`` flies red)
 | ``state`` | sensor_msgs/JointState | in | own AircraftState, every field by name (exact: the simulator's float64 values) |
 | ``setpoint`` | sensor_msgs/JointState | in | heading_rad, altitude_m, speed_mps, row, fire |
 | ``control`` | sensor_msgs/Joy | out | axes [aileron, elevator, rudder, throttle], buttons [fire]; one per state stamp, stamped with that state's time |
+| ``actor_stats`` | sensor_msgs/JointState | out | this node's counters by name (:data:`COUNTERS`): setpoints ``rejected`` and ``clamped``, setpoint waits that timed out (``wait_timeouts``); at start and within 50 ms of a change, transient local (``bvr-engage`` puts them in ``summary.json``) |
 
 Parameters
 
@@ -64,10 +65,12 @@ from bvr_nodes.core.flight.policy import ActorController, ModelLoadError
 from bvr_nodes.core.tactics.maneuvers import Setpoint
 from bvr_nodes.models import default_actor_path
 from bvr_nodes.nodes import convert, spin_node
-from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, STATE_QOS
+from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, STATE_QOS, STATS_QOS
 
 #: Setpoints (by stamp) and state stamps remembered for matching.
 SETPOINT_TABLE_SIZE = 64
+#: The counters ``actor_stats`` carries, by name.
+COUNTERS = ("rejected", "clamped", "wait_timeouts")
 
 
 class ActorNode(Node):
@@ -96,7 +99,12 @@ class ActorNode(Node):
         self.rejected = 0
         self.clamped = 0
         self.timeouts = 0
+        self.stats_changed = False
         self.pub = self.create_publisher(Joy, "control", CONTROL_QOS)
+        # Counters a user (and bvr-engage's summary) can see, not only throttled log lines.
+        self.stats_pub = self.create_publisher(JointState, "actor_stats", STATS_QOS)
+        self.stats_stamp = 0
+        self._publish_stats()
         # Raw bytes in, pre-serialised bytes out (see situation_node).
         self._state_dec = convert.JointStateDecoder(convert.STATE_FIELDS)
         self._setpoint_dec = convert.JointStateDecoder(Setpoint.field_names())
@@ -121,12 +129,14 @@ class ActorNode(Node):
                 raise ValueError(f"non-finite {bad}")
         except ValueError as exc:
             self.rejected += 1
+            self.stats_changed = True
             self.get_logger().warn(f"setpoint rejected ({self.rejected} so far): {exc}",
                                    throttle_duration_sec=1.0)
             return
         sp, moved = sp.clamped()
         if moved:
             self.clamped += 1
+            self.stats_changed = True
             self.get_logger().warn(f"setpoint {', '.join(moved)} outside the flight envelope, "
                                    f"clamped ({self.clamped} so far)", throttle_duration_sec=1.0)
         self.latest = sp
@@ -159,6 +169,7 @@ class ActorNode(Node):
                 self.get_logger().warn(f"state rejected: {exc}", throttle_duration_sec=1.0)
                 return
         self.seen_states[stamp] = None
+        self.stats_stamp = stamp
         while len(self.seen_states) > SETPOINT_TABLE_SIZE:
             self.seen_states.popitem(last=False)
         if stamp in self.setpoints or self.latest is None or not self.sync or not self.synced:
@@ -166,9 +177,18 @@ class ActorNode(Node):
         else:
             self.pending = (stamp, state, time.monotonic())
 
+    def _publish_stats(self) -> None:
+        self.stats_changed = False
+        self.stats_pub.publish(convert.named_vector_to_joint_state(
+            COUNTERS, (float(self.rejected), float(self.clamped), float(self.timeouts)),
+            self.stats_stamp))
+
     def on_timer(self) -> None:
+        if self.stats_changed:
+            self._publish_stats()
         if self.pending is not None and time.monotonic() - self.pending[2] > self.timeout_s:
             self.timeouts += 1
+            self.stats_changed = True
             self.synced = False  # stop waiting until a setpoint answers a state again
             self.get_logger().warn(f"no setpoint stamped like state {self.pending[0]} ns within "
                                    f"{self.timeout_s} s; flying the latest ({self.timeouts} so "

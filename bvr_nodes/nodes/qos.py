@@ -10,7 +10,7 @@ Publishers and subscribers of a topic import the same constant, so that they alw
 | ``CONTROL_QOS`` | reliable | volatile | keep last 100 | ``<ac>/control`` |
 | ``EVENTS_QOS`` | reliable | transient local | keep last 1000 | ``/engagement/events`` (a late joiner still gets ``start``) |
 | ``MARKER_QOS`` | reliable | volatile | keep last 100 | ``/visualization/markers`` |
-| ``STATS_QOS`` | reliable | transient local | keep last 1 | ``/simulator/stats`` (latest counters for a late joiner) |
+| ``STATS_QOS`` | reliable | transient local | keep last 1 | ``/simulator/stats``, ``<ac>/actor_stats`` (latest counters for a late joiner) |
 
 Every profile is reliable because lockstep must not lose a step; a transient-local
 publisher also serves volatile subscribers, the reverse does not connect. A reliable keep-last

@@ -31,6 +31,10 @@ Parameters (read-only, validated at start-up; a bad value exits non-zero naming 
 | ``wait_for_nodes`` | string | ``auto`` | lockstep: comma-separated nodes to wait for before step 0; a name without a leading ``/`` means that node in every AI aircraft's namespace; ``auto`` = ``situation_node,tactics_node,actor_node`` (the scenario's full chain); ``none`` or empty = no node, only the controllers' topics |
 | ``event_subscribers`` | int ≥ 0 | 0 | lockstep: also wait (same timeout) until ``/engagement/events`` has this many subscribers, so that a short run cannot end before its observer has matched |
 | ``pace`` | double [0, 10000] | 0.0 | lockstep: at most this many times real time (a live viewer can follow: 1 = real time, 10 = ten times); 0 = as fast as the graph answers. Ignored in ``realtime`` (``realtime_factor`` paces it) |
+| ``seed`` | int [-1, 2^31 - 1] | -1 | the engagement's seed; -1 = the scenario's |
+| ``round_id`` | string | ``""`` | the round this simulator serves (``bvr-engage`` sets it): every event carries it as ``round``, so that an observer tells two rounds on one domain apart |
+
+The ranges are :mod:`bvr_nodes.nodes.limits` (``bvr-engage`` checks its flags against them).
 
 Modes:
 
@@ -46,7 +50,10 @@ Modes:
   counted and the aircraft's last command held. Commands with another stamp are counted
   ``stale`` and ignored. Human (``ai: false``) aircraft are never waited for; their latest
   command is held. With ``pace`` > 0 it also waits, before advancing, until the next step's
-  sim time is at most ``pace`` times the wall time since step 0.
+  sim time is at most ``pace`` times the wall time since step 0. Each time-out is also an
+  event, ``lockstep_timeout``: the aircraft that did not answer and, per aircraft,
+  ``stalled_s``, the wall time since its last answer (``bvr-engage`` says so at once and ends
+  the round after its ``--hang-grace``).
 - ``realtime``: advance every ``0.2 s / realtime_factor`` of wall time with the latest
   command of each aircraft; one older than ``command_timeout_s`` (wall) is replaced by
   :func:`~bvr_nodes.core.flight.safety.safe_command` (wings level, neutral stick, throttle 0.6).
@@ -56,7 +63,8 @@ reason, counted ``rejected``; in lockstep it still answers its step, the previou
 held); out-of-range axes are clamped and counted ``clamped``. ``buttons[0]`` is the trigger,
 passed to the core as held (the rules fire on it). The node stops when the core decides the
 outcome, at ``max_time_s`` or when no aircraft is left flying: it publishes an ``end`` event
-(reason, survivors, counters) and exits 0. Exit codes: 0 engagement ended, 2 configuration
+(reason, survivors, counters), logs one line naming the outcome (``outcome: red win, blue loss
+(destroyed); ...``) and exits 0. Exit codes: 0 engagement ended, 2 configuration
 error (one line on stderr naming the key or parameter), 130 interrupted (SIGINT/SIGTERM).
 """
 
@@ -91,7 +99,7 @@ from bvr_nodes.core.common.config import ConfigError, Scenario, load_scenario, t
 from bvr_nodes.core.flight.aircraft import AGENT_DT_S, Command
 from bvr_nodes.core.flight.safety import safe_command
 from bvr_nodes.core.simulation.world import Event, World
-from bvr_nodes.nodes import convert, ignore_exit_signals, qos, share_path
+from bvr_nodes.nodes import convert, ignore_exit_signals, limits, qos, share_path
 
 MODES = ("lockstep", "realtime")
 COUNTERS = ("rejected", "clamped", "timeouts", "stale", "watchdog", "resent")
@@ -135,7 +143,8 @@ class SimulatorNode(Node):
             "mode", "", "'lockstep' or 'realtime' to override the scenario's mode; empty = keep it")
         self.startup_timeout_s = self._declare(
             "startup_timeout_s", 10.0,
-            "lockstep: wall seconds to wait for the AI controllers before step 0", 0.0, 600.0)
+            "lockstep: wall seconds to wait for the AI controllers before step 0",
+            *limits.STARTUP_TIMEOUT_S)
         wait_for = self._declare(
             "wait_for_nodes", "auto", "lockstep: nodes to wait for before step 0 (comma-"
             "separated; relative = in each AI aircraft's namespace; auto = the full chain)")
@@ -144,7 +153,14 @@ class SimulatorNode(Node):
             "lockstep: subscribers of /engagement/events to wait for before step 0")
         self.pace = self._declare(
             "pace", 0.0, "lockstep: at most this many times real time; 0 = as fast as possible",
-            0.0, 10000.0)
+            *limits.PACE)
+        seed = self._declare("seed", -1, "the engagement's seed; -1 = the scenario's")
+        self.round_id = str(self._declare(
+            "round_id", "", "the round this simulator serves (every event carries it)"))
+        if isinstance(seed, bool) or not isinstance(seed, int) \
+                or not limits.SEED[0] <= seed <= limits.SEED[1]:
+            raise ConfigError(f"parameter seed: must be an integer in {limits.SEED[0]}.."
+                              f"{limits.SEED[1]}, got {seed!r}")
         if not isinstance(self.event_subscribers, int) or self.event_subscribers < 0:
             raise ConfigError(f"parameter event_subscribers: must be an integer >= 0, got "
                               f"{self.event_subscribers!r}")
@@ -158,6 +174,8 @@ class SimulatorNode(Node):
         scenario = load_scenario(scenario_path)
         if mode:
             scenario = dataclasses.replace(scenario, mode=mode)
+        if seed >= 0:
+            scenario = dataclasses.replace(scenario, seed=seed)
         self.scenario: Scenario = scenario
         # Show the values in effect (``ros2 param get/dump``), not the empty defaults.
         self.set_parameters([Parameter("scenario", value=str(scenario_path)),
@@ -189,6 +207,7 @@ class SimulatorNode(Node):
             n: self.world.aircraft[n].command for n in self.names}
         self.fire = dict.fromkeys(self.names, False)  # buttons[0], for the weapons issue
         self.last_command_wall = dict.fromkeys(self.names, time.monotonic())
+        self.last_answer_wall = dict.fromkeys(self.names, time.monotonic())  # lockstep
         self.answered: set[str] = set()
         self._on_watchdog: set[str] = set()
         self._warned: dict[str, float] = {}
@@ -279,6 +298,7 @@ class SimulatorNode(Node):
                 self.counts[f"{name}/stale"] += 1
                 return
             self.answered.add(name)
+            self.last_answer_wall[name] = time.monotonic()
         try:
             command, clamped = Command.from_axes(axes)
         except ValueError as exc:
@@ -336,7 +356,10 @@ class SimulatorNode(Node):
     def publish_event(self, event: Event) -> None:
         """One event on /engagement/events as JSON."""
         # numpy scalars from the core (missile ids, ...) become plain JSON numbers.
-        data = json.dumps(event.as_dict(), default=lambda o: o.item() if hasattr(o, "item")
+        payload = event.as_dict()
+        if self.round_id:
+            payload["round"] = self.round_id
+        data = json.dumps(payload, default=lambda o: o.item() if hasattr(o, "item")
                           else str(o))
         self.events_pub.publish(String(data=data))
 
@@ -432,6 +455,10 @@ class SimulatorNode(Node):
                 self.get_logger().warn(
                     f"t={self.world.time_s:.1f} s: no command from {pending} within "
                     f"{self.scenario.lockstep_timeout_s} s; holding their last command")
+                now = time.monotonic()
+                self.publish_event(Event(self.world.time_s, "lockstep_timeout", "", {
+                    "aircraft": pending,
+                    "stalled_s": {n: round(now - self.last_answer_wall[n], 3) for n in pending}}))
                 break
             self._wait(max(remaining, 0.0))
         if self.pace > 0.0:
@@ -492,6 +519,7 @@ class SimulatorNode(Node):
         self.publish_event(Event(0.0, "start", "", {
             "mode": self.scenario.mode, "seed": self.scenario.seed, "aircraft": self.names}))
         self.wall_start, self.cpu_start = time.monotonic(), time.process_time()
+        self.last_answer_wall = dict.fromkeys(self.names, self.wall_start)
         period_s = AGENT_DT_S / self.scenario.realtime_factor
         self._publish_state()
         while not (reason := self._done()):
@@ -527,7 +555,13 @@ class SimulatorNode(Node):
         counters = "; ".join(
             f"{n}: " + ", ".join(f"{c} {self.counts[f'{n}/{c}']}" for c in COUNTERS)
             for n in self.names)
-        return (f"{self.end_reason or 'interrupted'}: {s['steps']:.0f} steps, "
+        outcome = getattr(self.world, "outcome", None)
+        result = ", ".join(f"{side} {r}" for side, r in outcome.items()) if outcome else \
+            "undecided"
+        down = [f"{n} {st}" for n, st in getattr(self.world, "status", {}).items()
+                if st != "alive"]
+        result += f" ({', '.join(down)})" if down else ""
+        return (f"{self.end_reason or 'interrupted'}: {result}; {s['steps']:.0f} steps, "
                 f"{s['sim_time_s']:.1f} s sim in {s['wall_time_s']:.2f} s wall "
                 f"(x{s['real_time_factor']:.0f}); {counters}")
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import secrets
 import signal
 import sys
 from collections.abc import Callable
@@ -20,8 +22,8 @@ from types import FrameType
 
 from bvr_nodes.core.common.config import ConfigError, load_scenario
 from bvr_nodes.models import default_actor_path, model_path
-from bvr_nodes.nodes import share_path
-from bvr_nodes.orchestrator.environment import DOMAIN_RANGE
+from bvr_nodes.nodes import limits, share_path
+from bvr_nodes.orchestrator.environment import DOMAIN_RANGE, domain_in_use
 from bvr_nodes.orchestrator.graph import RED_SEAT, SEATS, EngageError, EngageOptions, Interrupted
 from bvr_nodes.orchestrator.round import Round
 from bvr_nodes.orchestrator.summary import _jsonable, markdown_table, summary_text, table5
@@ -33,8 +35,24 @@ def _default_out(blue: str, seed: int | None, red: str = RED_SEAT) -> Path:
     return Path("runs") / f"engage__{red}-vs-{blue}__s{'x' if seed is None else seed}__{stamp}"
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """Bad flags are one line naming the flag and exit status 2 (argparse's usage block
+    buries the reason)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: {message} (bvr-engage --help lists the flags)\n")
+
+
+def _in_range(flag: str, value: float, lo: float, hi: float, what: str,
+              low_open: bool = False) -> str:
+    """``""`` if ``lo <= value <= hi`` (``lo < value`` with ``low_open``), else the error."""
+    ok = math.isfinite(value) and (value > lo if low_open else value >= lo) and value <= hi
+    return "" if ok else (f"{flag}: {value:g} is outside {'(' if low_open else '['}{lo:g}, "
+                          f"{hi:g}] ({what})")
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(
+    p = _OneLineParser(
         prog="bvr-engage", description="A full BVR 1v1 engagement as a graph of ROS 2 node "
         "processes (lockstep), recorded to a rosbag2 bag and summarised.")
     p.add_argument("--scenario", type=Path, default=None,
@@ -69,16 +87,40 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    "default: as fast as it goes, 1 with --live")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a "
                    f"free one in {DOMAIN_RANGE[0]}..{DOMAIN_RANGE[1]})")
+    p.add_argument("--force-domain", action="store_true",
+                   help="use --domain-id even when a participant of this host already holds "
+                   "it (another round, a node started by hand); refused without it")
     p.add_argument("--startup-timeout", type=float, default=120.0, dest="startup_timeout_s",
-                   help="wall s for the graph to reach step 0 (default 120)")
+                   help="wall s for the graph to reach step 0 (default 120; at most "
+                   f"{limits.STARTUP_TIMEOUT_S[1]:g}, the simulator's limit)")
+    p.add_argument("--hang-grace", type=float, default=30.0, dest="hang_grace_s",
+                   help="wall s an aircraft may go without answering a lockstep step (a hung "
+                   "node) before the round ends naming it (default 30; the first time-out "
+                   "is reported at once)")
     args = p.parse_args(argv)
-    if args.rounds < 1:
-        p.error("--rounds must be at least 1")
-    if args.pace is not None and not (args.pace >= 0.0 and args.pace < float("inf")):
-        p.error("--pace must be a finite number >= 0")
-    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
-        p.error("--domain-id must lie in 0..232")
+    # Every start-up value against the limits the nodes would apply, before anything starts.
+    problems = [
+        "" if args.rounds >= 1 else "--rounds: must be at least 1",
+        _in_range("--startup-timeout", args.startup_timeout_s, *limits.STARTUP_TIMEOUT_S,
+                  "the simulator's startup_timeout_s", low_open=True),
+        _in_range("--pace", args.pace, *limits.PACE, "the simulator's pace")
+        if args.pace is not None else "",
+        _in_range("--hang-grace", args.hang_grace_s, 0.0, 86400.0, "wall s", low_open=True),
+        "" if args.domain_id is None or 0 <= args.domain_id <= 232
+        else f"--domain-id: {args.domain_id} is outside 0..232 (Fast DDS's port mapping)",
+        "" if args.seed is None or 0 <= args.seed <= limits.SEED[1] - args.rounds + 1
+        else f"--seed: {args.seed} is outside 0..{limits.SEED[1] - args.rounds + 1} "
+             f"(the scenario's seed range, for {args.rounds} round(s))",
+    ]
+    problem = next((x for x in problems if x), "")
+    if problem:
+        p.error(problem)
     return args
+
+
+def _refuse(message: str) -> None:
+    """Bad input: one line on stderr (nothing has started, nothing is written)."""
+    print(f"bvr-engage: {message}", file=sys.stderr)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,10 +139,17 @@ def main(argv: list[str] | None = None) -> int:
         try:
             seed0 = load_scenario(scenario).seed
         except ConfigError as exc:
-            print(f"bvr-engage: {exc}", file=sys.stderr)
+            _refuse(str(exc))
             return 2
     else:
         seed0 = args.seed
+    if args.domain_id is not None and not args.force_domain and domain_in_use(args.domain_id):
+        # Two rounds on one domain mix silently (each takes the other's messages).
+        _refuse(f"--domain-id {args.domain_id}: ROS_DOMAIN_ID {args.domain_id} is in use "
+                "on this host (another round, or a node started by hand); choose another, "
+                "leave --domain-id out for a free one, or pass --force-domain to share it "
+                "(an external seat's node started first)")
+        return 2
     rounds = args.rounds
     bar = None
     if rounds > 1:
@@ -121,12 +170,13 @@ def main(argv: list[str] | None = None) -> int:
                 record=not args.no_record,
                 domain_id=args.domain_id, startup_timeout_s=args.startup_timeout_s,
                 random_geometry=args.random_geometry, live=args.live,
-                pace=args.pace if args.pace is not None else (1.0 if args.live else 0.0))
-            rnd = Round(opts, lambda: bool(stop), log if rounds == 1 else _quiet)
+                pace=args.pace if args.pace is not None else (1.0 if args.live else 0.0),
+                round_id=secrets.token_hex(4), hang_grace_s=args.hang_grace_s)
+            rnd = Round(opts, lambda: bool(stop), log if rounds == 1 else _quiet, log)
             try:
                 s = rnd.run()
             except ConfigError as exc:
-                print(f"bvr-engage: {exc}", file=sys.stderr)
+                _refuse(str(exc))
                 return 2
             except EngageError as exc:
                 print(f"bvr-engage: round {i}: {exc}", file=sys.stderr)

@@ -10,6 +10,7 @@ a node is up, the round's ROS 2 parameter file; and the two ways a round ends ea
 | ``SEAT_NODES``, ``TACTICAL_SEATS`` | the nodes of each seat, in start order; the seats whose actor flies ``<ac>/setpoint`` |
 | ``RECORDER_QUEUE_DEPTH`` | subscription depth of the recorder |
 | ``EngageError``, ``Interrupted`` | a round cannot go on (a node failed); SIGINT / SIGTERM to the orchestrator |
+| ``NodeDied``, ``NodeHung``, ``ForeignRound``, ``StartupTimeout`` | the kinds of ``EngageError``: a node exited; a node stopped answering past the grace period; another round shares the domain; a start-up wait ran out |
 | ``EngageOptions`` | one round's settings (the command-line flags, resolved) |
 | ``NodeSpec`` | one process of the graph |
 | ``seats_of`` | aircraft name → seat |
@@ -17,13 +18,14 @@ a node is up, the round's ROS 2 parameter file; and the two ways a round ends ea
 | ``graph_nodes``, ``start_phases`` | every process of the round; the start order (the simulator last) |
 | ``endpoints`` | the topics a node publishes and subscribes once it is up |
 | ``base_parameters``, ``node_parameters`` | the package's ``config/`` parameters; the round's parameter file |
-| ``check_artifacts`` | fail early on a missing actor, network or runtime tables, naming the flag |
+| ``check_artifacts`` | fail early on a missing or unloadable actor, network, runtime tables or JSBSim model, naming the flag |
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import secrets
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -69,6 +71,22 @@ class Interrupted(RuntimeError):
     """SIGINT / SIGTERM to the orchestrator."""
 
 
+class NodeDied(EngageError):
+    """A node exited before the shutdown."""
+
+
+class NodeHung(EngageError):
+    """A node stopped answering for longer than the grace period (``--hang-grace``)."""
+
+
+class ForeignRound(EngageError):
+    """A node of another round is in this round's graph (two rounds on one domain)."""
+
+
+class StartupTimeout(EngageError):
+    """A start-up wait ran out of time."""
+
+
 # --------------------------------------------------------------------------- configuration
 
 @dataclasses.dataclass(frozen=True)
@@ -92,6 +110,8 @@ class EngageOptions:
     | random_geometry | draw the start geometry from the round's seed (:mod:`bvr_nodes.core.simulation.geometry`) instead of the scenario's |
     | live | also start the live viewers (``tacview_node``, ``foxglove_node``) |
     | pace | lockstep: at most this multiple of real time (0: as fast as it goes) |
+    | round_id | the round's id: every event of its simulator carries it (another round's are told apart) |
+    | hang_grace_s | wall s an aircraft may go without answering a lockstep step before the round ends |
     """
 
     scenario: Path
@@ -109,6 +129,8 @@ class EngageOptions:
     random_geometry: bool = False
     live: bool = False
     pace: float = 0.0
+    round_id: str = dataclasses.field(default_factory=lambda: secrets.token_hex(4))
+    hang_grace_s: float = 30.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -264,7 +286,8 @@ def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: E
     run: dict[str, dict[str, Any]] = {
         "simulator_node": {"scenario": str(out / "scenario.yaml"), "mode": "",
                            # the recorder is already subscribed; wait for slow actor start-ups
-                           "startup_timeout_s": float(opts.startup_timeout_s)},
+                           "startup_timeout_s": float(opts.startup_timeout_s),
+                           "round_id": opts.round_id},
         "recorder_node": {"bag_path": str(out / "bag"), "log_time": "clock_topic",
                           "queue_depth": RECORDER_QUEUE_DEPTH, "discovery_period_s": 0.1},
         "teleop_node": {"use_sim_time": True},
@@ -303,12 +326,31 @@ def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: E
     return params
 
 
-def check_artifacts(seats: dict[str, str], opts: EngageOptions) -> None:
-    """Fail early (``ConfigError``) on a missing actor or network, naming the flag."""
+def check_artifacts(seats: dict[str, str], opts: EngageOptions,
+                    scenario: dict[str, Any] | None = None) -> None:
+    """Fail early (``ConfigError``) on a missing or unloadable actor or network, naming the
+    flag, and on a JSBSim model of ``scenario`` that JSBSim does not have: each would
+    otherwise stop a node only after the graph has started."""
     ai = [s for s in seats.values() if s in TACTICAL_SEATS]
     if ai and opts.actor_model != "pid" and not Path(opts.actor_model).is_file():
         raise ConfigError(f"--actor-model: {opts.actor_model} does not exist (train one with "
                           "bvr-train-actor, or fly the PID baseline with --actor-model pid)")
+    if ai and opts.actor_model != "pid":
+        from bvr_nodes.core.flight.policy import ModelLoadError, load_actor
+
+        try:  # what actor_node does at start-up: names, shapes, weights
+            load_actor(opts.actor_model)
+        except ModelLoadError as exc:
+            raise ConfigError(f"--actor-model: {exc}") from None
+    if scenario is not None:
+        from bvr_nodes.core.flight.aircraft import available_models
+
+        known = available_models()
+        for i, a in enumerate(scenario.get("aircraft", [])):
+            model = a.get("model", "f16")
+            if model not in known:
+                raise ConfigError(f"{opts.scenario}: aircraft[{i}].model: JSBSim has no "
+                                  f"aircraft model {model!r} (this project flies 'f16')")
     if "bayes" in seats.values():
         if not Path(opts.network).is_file():
             raise ConfigError(f"--network: {opts.network} does not exist (fit one with "

@@ -55,6 +55,31 @@ class _RosSide:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.placeholders: list[Any] = []
+        self.domain_id = domain_id
+        #: Aircraft → the latest counters of its actor_node (``<ac>/actor_stats``).
+        self.actor_stats: dict[str, dict[str, float]] = {}
+
+    def watch_actors(self, names: list[str]) -> None:
+        """Hear ``/<name>/actor_stats`` of each aircraft's actor (the summary's
+        ``actor_counters``); rare messages: on a change only."""
+        from sensor_msgs.msg import JointState
+
+        from bvr_nodes.nodes.qos import STATS_QOS
+
+        for n in names:
+            self.node.create_subscription(
+                JointState, f"/{n}/actor_stats",
+                lambda m, n=n: self.actor_stats.__setitem__(n, dict(zip(m.name, m.position))),
+                STATS_QOS)
+
+    def duplicated_nodes(self, specs: list[NodeSpec]) -> list[str]:
+        """The nodes of ``specs`` that the graph lists more than once (another graph's node of
+        the same name on this domain)."""
+        seen: dict[str, int] = {}
+        for name, ns in self.node.get_node_names_and_namespaces():
+            fqn = f"{ns.rstrip('/')}/{name}"
+            seen[fqn] = seen.get(fqn, 0) + 1
+        return [s.fqn for s in specs if seen.get(s.fqn, 0) > 1]
 
     def announce(self, seats: dict[str, str], scenario: dict[str, Any]) -> list[str]:
         """Publishers (never used) on every contract topic of this round, with the profile its

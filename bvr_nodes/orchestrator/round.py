@@ -27,11 +27,16 @@ from bvr_nodes.core.common.config import ConfigError, load_scenario, load_yaml
 from bvr_nodes.nodes import executable, share_path
 from bvr_nodes.orchestrator.environment import FASTDDS_PROFILE, child_env, free_domain
 from bvr_nodes.orchestrator.graph import (
+    SEAT_NODES,
     TACTICAL_SEATS,
     EngageError,
     EngageOptions,
+    ForeignRound,
     Interrupted,
+    NodeDied,
+    NodeHung,
     NodeSpec,
+    StartupTimeout,
     base_parameters,
     check_artifacts,
     graph_nodes,
@@ -43,6 +48,7 @@ from bvr_nodes.orchestrator.graph import (
 from bvr_nodes.orchestrator.ros_side import _RosSide
 from bvr_nodes.orchestrator.summary import _jsonable, summarise
 from bvr_nodes.orchestrator.supervise import (
+    DISK_LOW_BYTES,
     Child,
     _describe,
     disk_note,
@@ -89,10 +95,12 @@ class Round:
     :mod:`bvr_nodes.orchestrator`)."""
 
     def __init__(self, opts: EngageOptions, stop_flag: Callable[[], bool],
-                 log: Callable[[str], None]) -> None:
+                 log: Callable[[str], None], warn: Callable[[str], None] | None = None
+                 ) -> None:
         self.opts = opts
         self.stop_flag = stop_flag
         self.log = log
+        self.warn = warn or log  # what must reach the user even when ``log`` is quiet
         self.children: list[Child] = []
         self.events: list[dict] = []
         self.t_start_event: float | None = None
@@ -104,6 +112,10 @@ class Round:
         #: Path → why it could not be written, for the files whose last write failed.
         self.write_errors: dict[str, str] = {}
         self.reserve: int | None = None  # hold_reserve's descriptor
+        self.fault: EngageError | None = None  # found by an event callback, raised by _wait
+        self.stalled: dict[str, float] = {}  # aircraft flagged as not answering: stall s
+        self.actor_counters: dict[str, dict[str, float]] = {}
+        self.bag_repair: str = ""  # the line saying the bag was repaired (or why not)
 
     # -- set-up -------------------------------------------------------------------------------
     def prepare(self) -> tuple[dict[str, Any], dict[str, str], list[NodeSpec]]:
@@ -113,7 +125,7 @@ class Round:
         load_scenario(self.opts.scenario)  # validates (size, aliases, keys), naming the problem
         base = load_yaml(self.opts.scenario, "scenario file")
         seats = seats_of(base, self.opts.blue, self.opts.red)
-        check_artifacts(seats, self.opts)
+        check_artifacts(seats, self.opts, base)
         scenario = round_scenario(base, seats, self.opts.seed, self.opts.max_time_s,
                                   random_geometry=self.opts.random_geometry,
                                   fly_on_s=self.opts.fly_on_s)
@@ -183,19 +195,27 @@ class Round:
                 continue
             tail, last = c.log_tail(), c.last_error() if rc > 0 else ""  # a kill says itself
             error = f": {last}" if last else ""
-            raise EngageError(f"{c.spec.fqn} (pid {c.pid}) died unexpectedly ({_describe(rc)})"
+            raise NodeDied(f"{c.spec.fqn} (pid {c.pid}) died unexpectedly ({_describe(rc)})"
                               f"{error}{disk_note(self.opts.out)}"
                               + (f"\nlog {c.log_path}:\n{tail}" if tail else ""))
 
     def _wait(self, done: Callable[[], bool], timeout_s: float, what: str,
-              spin: Callable[[float], None]) -> None:
+              spin: Callable[[float], None], every_s: Callable[[], None] | None = None) -> None:
+        """Spin until ``done()``; raises on a signal, a dead node, a fault an event revealed,
+        or ``timeout_s``. ``every_s``: a check run about once a wall second."""
         deadline = time.monotonic() + timeout_s
+        next_check = time.monotonic() + 1.0
         while not done():
+            if every_s is not None and time.monotonic() >= next_check:
+                next_check = time.monotonic() + 1.0
+                every_s()
             if self.stop_flag():
                 raise Interrupted("interrupted")
             self._check_children()
+            if self.fault is not None:
+                raise self.fault
             if time.monotonic() > deadline:
-                raise EngageError(f"timed out after {timeout_s:.0f} s waiting for {what}")
+                raise StartupTimeout(f"timed out after {timeout_s:.0f} s waiting for {what}")
             spin(0.05)
 
     def run(self) -> dict[str, Any]:
@@ -209,6 +229,8 @@ class Round:
             domain = self.opts.domain_id if self.opts.domain_id is not None else free_domain()
             env = child_env(domain, profile.resolve())
             ros = self.ros = _RosSide(domain, self._on_event, profile.resolve())
+            ros.watch_actors([a["name"] for a in scenario["aircraft"]
+                              if "actor_node" in SEAT_NODES[seats[a["name"]]]])
         except BaseException:
             release_reserve(self.reserve)
             self.reserve = None
@@ -255,7 +277,7 @@ class Round:
                 try:
                     self._wait(joined, min(JOIN_FROZEN_MAX_S, self.opts.startup_timeout_s),
                                "the simulator to join", ros.spin)
-                except EngageError:
+                except StartupTimeout:  # only a slow join: a simulator that died says so
                     for c in frozen:
                         c.signal(signal.SIGCONT)
                     self.log(f"the simulator had not joined after {JOIN_FROZEN_MAX_S:.0f} s "
@@ -269,8 +291,8 @@ class Round:
             try:
                 self._wait(lambda: self.t_start_event is not None or self.sim.poll() == 0,
                            self.opts.startup_timeout_s, "the first step", ros.spin)
-            except EngageError as exc:
-                raise EngageError(f"{exc} ({ros.events_diagnosis()})") from exc
+            except StartupTimeout as exc:
+                raise StartupTimeout(f"{exc} ({ros.events_diagnosis()})") from exc
             if self.t_start_event is None:  # it ran and ended, and this process never heard it
                 raise EngageError("simulator_node ended without this process hearing its "
                                   f"events ({ros.events_diagnosis()})")
@@ -282,7 +304,7 @@ class Round:
             if self.opts.live:
                 for line in live_help(self.opts.pace):
                     self.log(line)
-            self._wait(self._ended, math.inf, "the end", ros.spin)
+            self._wait(self._ended, math.inf, "the end", ros.spin, self._check_graph)
         except (EngageError, Interrupted, OSError) as exc:
             if isinstance(exc, OSError):  # a node's log could not be created (a full disk)
                 exc = EngageError(f"cannot write {os_error_text(exc)}"
@@ -292,12 +314,17 @@ class Round:
         finally:
             mode = "normal" if failure is None else "stopped"
             self._shutdown(mode)
+            self.actor_counters = dict(ros.actor_stats)
             ros.close()
             release_reserve(self.reserve)  # room for the last files: the recorder is gone
             self.reserve = None
             self._write_graph(domain, "stopped")
         summary = self._summary(scenario, seats, domain, startup_s, time.monotonic() - t0,
                                 failure)
+        if self._repair_bag_of_a_dead_recorder():  # after the summary: it needs disk space
+            summary["bag_repair"] = self.bag_repair
+            self._save(self.opts.out / "summary.json",
+                       json.dumps(summary, indent=1, default=_jsonable))
         if failure is not None:
             raise failure
         return summary
@@ -318,11 +345,98 @@ class Round:
             event = json.loads(data)
         except json.JSONDecodeError:
             event = {"kind": "unparsed", "data": data}
+        if not isinstance(event, dict):
+            event = {"kind": "unparsed", "data": data}
+        # The round id tells this round's simulator from another's on the same domain; the
+        # log keeps the event as the world made it (same seed, same log, in every round).
+        round_id = event.pop("round", "")
+        if round_id != self.opts.round_id:
+            if self.fault is None:
+                self.fault = ForeignRound(
+                    f"another round's simulator_node (round {round_id or 'without an id'}, "
+                    f"{event.get('kind')} event, seed {event.get('seed', '?')}) publishes on "
+                    f"/engagement/events of ROS_DOMAIN_ID {self.ros.domain_id}: two rounds "
+                    "share this domain and would mix; give each its own --domain-id")
+            return
         self.events.append(event)
         if event.get("kind") == "start" and self.t_start_event is None:
             self.t_start_event = time.monotonic()
         elif event.get("kind") == "end":
             self.t_end_event = time.monotonic()
+        elif event.get("kind") == "lockstep_timeout":
+            self._on_stall(event)
+
+    def _stalled_nodes(self, aircraft: str) -> str:
+        """The aircraft's nodes, the stopped ones (SIGSTOP, a debugger) named as such."""
+        mine = [c for c in self.children if c.spec.namespace == aircraft]
+        stopped = [c for c in mine if c.proc_state() in ("T", "t")]
+        if stopped:
+            return ", ".join(f"{c.spec.fqn} (pid {c.pid}) is stopped" for c in stopped)
+        return f"one of {', '.join(c.spec.fqn for c in mine)} is not answering"
+
+    def _on_stall(self, event: dict) -> None:
+        """A lockstep time-out: say so on this process's output at once (once per stall of
+        an aircraft), and end the round once an aircraft has not answered for
+        ``hang_grace_s``."""
+        stalled = event.get("stalled_s") or {}
+        for name in event.get("aircraft") or []:
+            s = float(stalled.get(name, 0.0))
+            who = self._stalled_nodes(name)
+            if s >= self.opts.hang_grace_s and self.fault is None:
+                self.fault = NodeHung(
+                    f"{who}: no command from {name} for {s:.0f} s (lockstep time-outs, "
+                    f"--hang-grace {self.opts.hang_grace_s:g} s); the round was ended")
+            elif s < self.stalled.get(name, math.inf):  # a new stall (it answered since)
+                self.warn(f"no command from {name} for {s:.1f} s at t={event.get('time_s')} s "
+                          f"sim: {who}; the round ends if it stays silent for "
+                          f"{self.opts.hang_grace_s:g} s (--hang-grace)")
+            self.stalled[name] = s
+
+    def _check_graph(self) -> None:
+        """About once a second while the round runs: a node of this round's name that is
+        not this round's (the graph lists the name twice) means another round's graph."""
+        twice = self.ros.duplicated_nodes([c.spec for c in self.children])
+        if twice and self.fault is None:
+            self.fault = ForeignRound(
+                f"{', '.join(twice)} appear{'s' if len(twice) == 1 else ''} twice on "
+                f"ROS_DOMAIN_ID {self.ros.domain_id}: a node of another round (or started by "
+                "hand) shares this domain and would mix with this one; give each round its "
+                "own --domain-id")
+
+    def _repair_bag_of_a_dead_recorder(self) -> bool:
+        """A recorder that died (``kill -9``) leaves a bag without its footer: repair it in
+        place (:func:`bvr_nodes.bag_repair.repair_bag`), so that any reader opens it as it
+        is, and say so in one line (:attr:`bag_repair`). Not on a disk without room for a
+        copy of the bag (a full disk killed the recorder): the line then says to run
+        ``bvr-repair-bag`` once there is room. Whether there was anything to say."""
+        if not self.opts.record:
+            return False
+        from bvr_nodes import bag_repair
+
+        bag = self.opts.out / "bag"
+        if not bag_repair.needs_repair(bag):  # closed by its recorder: the normal case
+            return False
+        recorder = next((c for c in self.children if c.spec.exe == "recorder_node"), None)
+        why = f"the recorder {_describe(recorder.rc)}" if recorder is not None \
+            and recorder.rc not in (None, 0) else "the recorder did not close its bag"
+        try:
+            size = sum(f.stat().st_size for f in bag.iterdir() if f.is_file())
+            st = os.statvfs(bag)
+            room = st.f_bavail * st.f_frsize
+        except OSError:
+            size, room = 0, 0
+        if room < size + DISK_LOW_BYTES:
+            self.bag_repair = (f"{why}; its bag {bag} is unterminated and the disk has no "
+                               f"room to repair it ({room // 1024} KiB free); run "
+                               f"bvr-repair-bag {bag} once there is")
+        else:
+            try:
+                self.bag_repair = f"{why}; {bag_repair.repair_bag(bag).summary()}"
+            except (bag_repair.RepairError, OSError) as exc:
+                self.bag_repair = (f"{why} and its bag could not be repaired ({exc}); try "
+                                   f"bvr-repair-bag {bag}")
+        self.warn(self.bag_repair)
+        return True
 
     def _shutdown(self, mode: str) -> None:
         """Stop the graph; the recorder's SIGINT comes last.
@@ -360,15 +474,21 @@ class Round:
         coalitions = {a["name"]: a.get("coalition", "red") for a in scenario["aircraft"]}
         s = summarise(self.events, coalitions, self.ros.stats, scenario.get("max_time_s"))
         if failure is not None:
-            s["end_reason"] = "interrupted" if isinstance(failure, Interrupted) else "node_failed"
+            s["end_reason"] = ("interrupted" if isinstance(failure, Interrupted)
+                               else "node_hung" if isinstance(failure, NodeHung)
+                               else "foreign_round" if isinstance(failure, ForeignRound)
+                               else "node_failed")
             s["error"] = str(failure).splitlines()[0]
+        s["actor_counters"] = {name: {k: int(v) for k, v in c.items()}
+                               for name, c in self.actor_counters.items()}
+
         rss = {c.spec.fqn: round(c.maxrss_kb / 1024.0, 1) for c in self.children}
         out = self.opts.out
         s.update({
             "seats": seats, "seed": scenario.get("seed"), "mode": scenario.get("mode"),
             "max_time_s": scenario.get("max_time_s"),
             "scenario": str(self.opts.scenario), "actor_model": self.opts.actor_model,
-            "network": self.opts.network, "domain_id": domain,
+            "network": self.opts.network, "domain_id": domain, "round_id": self.opts.round_id,
             "startup_s": round(startup_s, 3), "startup_breakdown_s": self.startup,
             "total_wall_time_s": round(total_s, 3),
             "peak_rss_mb": rss, "graph_peak_rss_mb": round(sum(rss.values()), 1),

@@ -167,6 +167,13 @@ def summary_text(s: dict[str, Any]) -> str:
               f"(x{s['real_time_factor']:.1f} real time); start-up {s['startup_s']:.1f} s; "
               f"round {s['total_wall_time_s']:.1f} s; graph peak RSS "
               f"{s['graph_peak_rss_mb']:.0f} MiB")]
+    # The counters that mean the graph flew something else than it was asked to.
+    odd = [f"{k} {v:g} (simulator)" for k, v in (s.get("simulator_counters") or {}).items()
+           if v and k.rsplit("/", 1)[-1] not in DELIVERY_COUNTERS]
+    odd += [f"{ac}/{k} {v} (actor)" for ac, c in (s.get("actor_counters") or {}).items()
+            for k, v in c.items() if v]
+    if odd:
+        lines.append(f"counters: {', '.join(odd)}")
     if s.get("bag"):
         lines.append(f"bag: {s['bag']}")
     unwritten = (s.get("write_errors") or {}).get(s["summary_path"])

@@ -145,6 +145,14 @@ class Child:
             with contextlib.suppress(ProcessLookupError, PermissionError):
                 os.killpg(self.pid, sig)  # its session's process group: it and any child
 
+    def proc_state(self) -> str:
+        """Its state letter in ``/proc/<pid>/stat`` (``T``: stopped), ``""`` once gone."""
+        try:
+            with open(f"/proc/{self.pid}/stat", encoding="ascii") as fh:
+                return fh.read().rsplit(")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            return ""
+
     def cpu_ticks(self) -> int:
         """User + system CPU time in clock ticks (``/proc/<pid>/stat``), 0 once gone."""
         try:

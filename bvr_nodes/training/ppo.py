@@ -119,6 +119,10 @@ class Args:
     orbit_polls: int = 1
     """how many poll periods (250 steps each) an orbit segment lasts (training.env)"""
 
+    recipe: str = ""
+    """run this recipe file's phases end to end instead of one run (training.recipe); flags
+    given with it override every phase, --out-dir names the recipe's folder"""
+
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
             raise ValueError(f"--variant must be one of {sorted(VARIANTS)}, got {self.variant!r}")

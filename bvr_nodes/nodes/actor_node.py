@@ -65,12 +65,13 @@ from bvr_nodes.core.flight.policy import ActorController, ModelLoadError
 from bvr_nodes.core.tactics.maneuvers import Setpoint
 from bvr_nodes.models import default_actor_path
 from bvr_nodes.nodes import convert, spin_node
+from bvr_nodes.nodes.contract import ACTOR_COUNTERS
 from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, STATE_QOS, STATS_QOS
 
 #: Setpoints (by stamp) and state stamps remembered for matching.
 SETPOINT_TABLE_SIZE = 64
 #: The counters ``actor_stats`` carries, by name.
-COUNTERS = ("rejected", "clamped", "wait_timeouts")
+COUNTERS = ACTOR_COUNTERS
 
 
 class ActorNode(Node):

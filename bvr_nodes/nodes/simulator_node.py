@@ -100,9 +100,10 @@ from bvr_nodes.core.flight.aircraft import AGENT_DT_S, Command
 from bvr_nodes.core.flight.safety import safe_command
 from bvr_nodes.core.simulation.world import Event, World
 from bvr_nodes.nodes import convert, ignore_exit_signals, limits, qos, share_path
+from bvr_nodes.nodes.contract import SIMULATOR_COUNTERS, SIMULATOR_STATS
 
 MODES = ("lockstep", "realtime")
-COUNTERS = ("rejected", "clamped", "timeouts", "stale", "watchdog", "resent")
+COUNTERS = SIMULATOR_COUNTERS
 #: Lockstep: wall seconds without an answer after which the state is sent again. A reader
 #: that matched a moment after the first send (DDS discovery is asymmetric) never got it.
 RESEND_S = 0.5
@@ -388,9 +389,10 @@ class SimulatorNode(Node):
         ended = bool(self.end_reason)
         wall = max(1e-9, (self.wall_end if ended else time.monotonic()) - self.wall_start)
         cpu = (self.cpu_end if ended else time.process_time()) - self.cpu_start
-        return {"steps": float(self.world.step_count), "sim_time_s": self.world.time_s,
-                "wall_time_s": wall, "real_time_factor": self.world.time_s / wall,
-                "cpu_time_s": cpu, **{k: float(v) for k, v in self.counts.items()}}
+        values = (float(self.world.step_count), self.world.time_s, wall,
+                  self.world.time_s / wall, cpu)
+        return {**dict(zip(SIMULATOR_STATS, values)),
+                **{k: float(v) for k, v in self.counts.items()}}
 
     def _publish_stats(self, ns: int) -> None:
         self.stats_pub.publish(self._stats_enc.encode(ns, list(self.stats().values())))

@@ -8,6 +8,10 @@
 | ``blue`` | ``expert`` | blue seat: ``expert``, ``bayes``, ``aggressive``, ``disciplined``, ``defensive``, ``scripted`` or ``external`` (``human`` needs a terminal: use ``bvr-engage --blue human``) |
 | ``scenario`` | ``""`` | scenario YAML; empty = the package's ``config/scenario_default.yaml`` |
 | ``bag`` | ``""`` | record to this bag folder (must not exist); empty = no recorder |
+| ``seed`` | ``-1`` | the engagement's seed (``simulator_node`` ``seed``); -1 = the scenario's |
+
+The launch ends with the engagement: when ``simulator_node`` exits (its ``end`` event sent),
+every other node is shut down (the recorder closes its bag) and ``ros2 launch`` returns.
 
 Red flies the AI (``bayes``). Every node runs in lockstep under the simulator, which waits for
 exactly the nodes listed here (``wait_for_nodes``) before step 0, so the launch order does not
@@ -18,7 +22,7 @@ experiments. ``SEAT_NODES`` must equal ``bvr_nodes.orchestrator.SEAT_NODES`` (a 
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironmentVariable
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironmentVariable, Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -47,6 +51,11 @@ def _graph(context, *_args, **_kwargs) -> list:
     if blue not in SEAT_NODES:
         raise RuntimeError(f"blue:={blue!r} is not one of {sorted(SEAT_NODES)}")
     scenario = LaunchConfiguration("scenario").perform(context)
+    seed_text = LaunchConfiguration("seed").perform(context)
+    try:
+        seed = int(seed_text)
+    except ValueError:
+        raise RuntimeError(f"seed:={seed_text!r} is not an integer (-1: the scenario's)") from None
     bag = LaunchConfiguration("bag").perform(context)
     actions, waited = [], []
     if bag:
@@ -57,9 +66,11 @@ def _graph(context, *_args, **_kwargs) -> list:
             waited.append(f"/{aircraft}/{exe}")
             actions.append(Node(package="bvr_nodes", executable=exe, namespace=aircraft,
                                 output="screen", parameters=[_node_parameters(exe, seat)]))
+    # The simulator exits when the engagement ends: so does the launch, and every node in it.
     actions.append(Node(package="bvr_nodes", executable="simulator_node", output="screen",
                         parameters=[{"scenario": scenario, "wait_for_nodes": ",".join(waited),
-                                     "startup_timeout_s": 60.0}]))
+                                     "startup_timeout_s": 60.0, "seed": seed}],
+                        on_exit=Shutdown(reason="the engagement ended")))
     return actions
 
 
@@ -69,5 +80,7 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument("blue", default_value="expert", description="blue seat"),
         DeclareLaunchArgument("scenario", default_value="", description="scenario YAML"),
         DeclareLaunchArgument("bag", default_value="", description="bag folder to record"),
+        DeclareLaunchArgument("seed", default_value="-1",
+                              description="engagement seed; -1 = the scenario's"),
         OpaqueFunction(function=_graph),
     ])

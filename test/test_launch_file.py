@@ -39,3 +39,31 @@ def test_launch_file_starts_the_orchestrators_graph() -> None:
 def test_the_launch_file_is_installed() -> None:
     setup = (LAUNCH.parents[1] / "setup.py").read_text()
     assert "launch/*.launch.py" in setup
+
+
+def _simulator_call() -> ast.Call:
+    tree = ast.parse(LAUNCH.read_text(), filename=str(LAUNCH))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and any(
+                k.arg == "executable" and isinstance(k.value, ast.Constant)
+                and k.value.value == "simulator_node" for k in node.keywords):
+            return node
+    raise AssertionError("no simulator_node in the launch file")
+
+
+def test_the_launch_ends_with_the_engagement() -> None:
+    """Issue 28: ``ros2 launch`` kept running after the engagement ended."""
+    on_exit = [k for k in _simulator_call().keywords if k.arg == "on_exit"]
+    assert on_exit, "the simulator node has no on_exit action"
+    call = on_exit[0].value
+    assert isinstance(call, ast.Call) and getattr(call.func, "id", "") == "Shutdown"
+
+
+def test_the_launch_takes_the_seed_its_docstring_shows() -> None:
+    text = LAUNCH.read_text()
+    assert "seed:=3" in text  # the docstring's example
+    assert 'DeclareLaunchArgument("seed"' in text
+    params = next(k for k in _simulator_call().keywords if k.arg == "parameters").value
+    keys = [k.value for d in ast.walk(params) if isinstance(d, ast.Dict) for k in d.keys
+            if isinstance(k, ast.Constant)]
+    assert "seed" in keys  # handed to simulator_node's seed parameter

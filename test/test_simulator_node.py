@@ -205,6 +205,26 @@ def test_a_missing_command_times_out_is_counted_and_never_hangs(tmp_path, start_
     assert stats["blue/timeouts"] == STEPS  # (red's answers may be late on a busy machine)
     assert pilot.clock == [STEP * k for k in range(STEPS + 1)]
     assert "no command from ['blue']" in sim.stderr() + sim.stdout()
+    # Each time-out is an event an observer (bvr-engage) can act on: who, and for how long.
+    stalls = [e for e in pilot.events if e["kind"] == "lockstep_timeout"]
+    assert len(stalls) == STEPS and all(e["aircraft"] == ["blue"] for e in stalls)
+    stalled = [e["stalled_s"]["blue"] for e in stalls]
+    assert stalled == sorted(stalled) and stalled[-1] >= STEPS * 0.2
+
+
+def test_seed_round_id_and_the_outcome_line(tmp_path, start_node, pilot) -> None:
+    """The launch file's ``seed:=`` reaches the engagement; every event names its round; the
+    last line names the result (issue 28: it said only ``max_time: 10 steps``)."""
+    path = _scenario(tmp_path, mode="realtime", realtime_factor=10.0, seed=1)
+    sim = start_node("simulator_node", "-p", f"scenario:={path}", "-p", "seed:=7",
+                     "-p", "round_id:=r0und", *NO_CHAIN)
+    assert sim.wait(60.0) == 0, sim.stderr()
+    assert pilot.spin_until(lambda: pilot.end() is not None, 20.0), sim.stderr()[-2000:]
+    start = pilot.events[0]
+    assert start["kind"] == "start" and start["seed"] == 7
+    assert all(e["round"] == "r0und" for e in pilot.events)
+    line = next(x for x in (sim.stderr() + sim.stdout()).splitlines() if "max_time:" in x)
+    assert "red draw" in line and "blue draw" in line, line
 
 
 @pytest.mark.parametrize(("change", "key"), [

@@ -287,3 +287,73 @@ def test_flight_plot_draws_a_wrapping_heading(tmp_path: Path) -> None:
                                                   "speed_mps": values["airspeed_mps"]})})
     plot_flight(eng, "red", tmp_path / "flight_red.png")
     assert (tmp_path / "flight_red.png").stat().st_size > 0
+
+
+# --------------------------------------------------------------------------- bvr-engage start-up values
+
+def _scenario_with(tmp_path: Path, old: str, new: str, name: str) -> Path:
+    from bvr_nodes.nodes import share_path
+
+    text = share_path("config", "scenario_default.yaml").read_text()
+    assert old in text
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+@pytest.mark.parametrize(("kind", "says"), [
+    ("empty_name", "aircraft[1].name: '' is not a ROS name"),
+    ("space_name", "aircraft[1].name: 'blue team' is not a ROS name"),
+    ("traversal_name", "aircraft[1].name: '../x' is not a ROS name"),
+    ("model_path", "aircraft[1].model: '../../../../etc/passwd' is not a JSBSim model"),
+    ("unknown_model", "aircraft[1].model: JSBSim has no aircraft model 'f17'"),
+    ("duplicate_seed", "duplicate key 'seed'"),
+])
+def test_bvr_engage_refuses_what_ros_or_jsbsim_would_refuse_before_it_starts(
+        tmp_path: Path, kind: str, says: str) -> None:
+    """Issue 28: an empty name was a 27-line traceback with exit 1 and no summary; ``blue
+    team``, ``../x`` and an unknown model started the graph and failed in a node; a model path
+    left JSBSim's folder; a second ``seed:`` won silently."""
+    old, new = {
+        "empty_name": ("name: blue", 'name: ""'),
+        "space_name": ("name: blue", 'name: "blue team"'),
+        "traversal_name": ("name: blue", 'name: "../x"'),
+        "model_path": ("coalition: blue\n    model: f16",
+                       'coalition: blue\n    model: "../../../../etc/passwd"'),
+        "unknown_model": ("coalition: blue\n    model: f16", "coalition: blue\n    model: f17"),
+        "duplicate_seed": ("seed: 0\n", "seed: 0\nseed: 5\n"),
+    }[kind]
+    path = _scenario_with(tmp_path, old, new, kind)
+    proc, _ = _run(BVR_ENGAGE, "--scenario", path, "--out", tmp_path / "out")
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    line = _one_line(proc.stderr, "bvr-engage: ")
+    assert says in line and str(path) in line, line
+    assert not (tmp_path / "out").exists()  # nothing started, nothing written
+
+
+@pytest.mark.parametrize(("flag", "value", "says"), [
+    ("--startup-timeout", "700", "--startup-timeout: 700 is outside (0, 600]"),
+    ("--startup-timeout", "-1", "--startup-timeout: -1 is outside"),
+    ("--startup-timeout", "nan", "--startup-timeout: nan is outside"),
+    ("--pace", "1e9", "--pace: 1e+09 is outside [0, 10000]"),
+    ("--hang-grace", "0", "--hang-grace: 0 is outside"),
+])
+def test_bvr_engage_checks_start_up_values_against_the_simulators_limits(
+        tmp_path: Path, flag: str, value: str, says: str) -> None:
+    """Issue 28: ``--startup-timeout 700`` started the graph and then said, falsely, that the
+    simulator had not joined after 15 s; ``-1`` and ``nan`` were accepted."""
+    proc, _ = _run(BVR_ENGAGE, flag, value, "--out", tmp_path / "out")
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    assert says in _one_line(proc.stderr, "bvr-engage: ")
+    assert not (tmp_path / "out").exists()
+
+
+def test_bvr_engage_refuses_a_junk_actor_model_with_exit_2(tmp_path: Path) -> None:
+    """Issue 28: ``--actor-model junk.pt`` exited 1 after 4.5 s, from inside the graph."""
+    junk = tmp_path / "junk.pt"
+    junk.write_text("not a model\n")
+    proc, _ = _run(BVR_ENGAGE, "--actor-model", junk, "--out", tmp_path / "out")
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    line = _one_line(proc.stderr, "bvr-engage: --actor-model: ")
+    assert str(junk) in line and "corrupt" in line, line
+    assert not (tmp_path / "out").exists()

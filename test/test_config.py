@@ -82,3 +82,47 @@ def test_file_errors_name_the_file(tmp_path: Path) -> None:
     typo.write_text(yaml.safe_dump(_with(["mdoe"], "x")))
     with pytest.raises(ConfigError, match=r"typo\.yaml: mdoe: unknown key"):
         load_scenario(typo)
+
+
+@pytest.mark.parametrize("name", ["", "blue team", "../x", "red/blue", "1st", "a__b", "_red",
+                                  "x" * 33, "simulator", "engagement"])
+def test_names_ros_rejects_or_the_graph_uses_are_refused(name: str) -> None:
+    """Issue 28: an empty name crashed bvr-engage (``'//setpoint'``), ``blue team`` and
+    ``../x`` killed a node with an RCLError; ``simulator`` would publish into the graph's own
+    ``/simulator/stats``."""
+    message = _error(_with(["aircraft", 1, "name"], name))
+    assert message.startswith("aircraft[1].name:"), message
+
+
+@pytest.mark.parametrize("name", ["blue", "Red_2", "f16_lead"])
+def test_ros_name_tokens_are_accepted(name: str) -> None:
+    assert from_dict(Scenario, _with(["aircraft", 1, "name"], name)).aircraft[1].name == name
+
+
+@pytest.mark.parametrize("model", ["../../../../etc/passwd", "/etc/passwd", "f16/../x", ""])
+def test_a_model_path_is_refused(model: str) -> None:
+    message = _error(_with(["aircraft", 0, "model"], model))
+    assert message.startswith("aircraft[0].model:") and "no path" in message, message
+
+
+def test_duplicate_keys_are_refused_naming_both_lines(tmp_path: Path) -> None:
+    """PyYAML keeps the last of two equal keys: a second ``seed:`` silently won."""
+    path = tmp_path / "twice.yaml"
+    path.write_text(DEFAULT.read_text() + "seed: 5\n")
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    first = next(i for i, x in enumerate(DEFAULT.read_text().splitlines(), 1)
+                 if x.startswith("seed:"))
+    message = str(info.value)
+    assert "duplicate key 'seed'" in message and f"first on line {first}" in message, message
+
+
+def test_the_aircraft_count_is_capped() -> None:
+    from bvr_nodes.core.common.config import MAX_AIRCRAFT
+
+    data = _raw()
+    plane = data["aircraft"][0]
+    data["aircraft"] = [{**plane, "name": f"a{i}"} for i in range(MAX_AIRCRAFT)]
+    assert len(from_dict(Scenario, data).aircraft) == MAX_AIRCRAFT
+    data["aircraft"].append({**plane, "name": "one_more"})
+    assert f"more than the {MAX_AIRCRAFT}" in _error(data)

@@ -1,7 +1,7 @@
 """``bvr-fly``: fly a scenario in-process with the core World and write what a person can look at.
 
-The interim main job (a later issue replaces it with the full engagement). Every aircraft flies
-a gentle level turn (``--turn-deg-s``, red right, blue left) at its initial altitude and speed
+A flight-only check of a scenario (no tactics, no weapons; ``bvr-engage`` flies the full
+engagement). Every aircraft flies a gentle level turn (``--turn-deg-s``, red right, blue left) at its initial altitude and speed
 through :func:`~bvr_nodes.core.weapons.engagement.hold_command`; no weapons are fired.
 
 | output | content |

@@ -1,9 +1,8 @@
 # Maneuver parameters the shipped AI network is flown with (ManeuverConfig keys; recorded in
 # bvr_nodes/models/tactics.json as "maneuvers" by bvr-train-tactics --maneuver-config).
 # Chosen by outcome on the training opponents (expert, aggressive) only, never on the
-# held-out doctrines: session 7 on geometry seeds 500-519 and 600-649, session 8 on seeds
-# 600-649, confirmed on 700-749 (docs/tactics.md, "Session 7" and "Session 8";
-# experiments/maneuver_sweep.sh).
+# held-out doctrines: on geometry seeds 500-519 and 600-649, confirmed on 700-749
+# (experiments/maneuver_sweep.sh, experiments/README.md).
 #
 # fire_zone: hold the shot until the range is inside R_ne + 0.25 (R_max - R_ne) of own shot
 # (the paper's launch cue alone, at R_max, is 1.0: 3.4 launches a round, 0-1 % hits).
@@ -19,5 +18,5 @@ search_memory_s: 15
 # velocity within 90 degrees of the line of sight) fly at least the target's speed + 60 m/s
 # (at most 400 m/s) instead of the cruise's 280: an opponent that turned cold at 300 m/s,
 # out of missiles, could never be caught, and 48 of the 53 draws against the expert were
-# such chases (session 10, seeds 600-649, confirmed on 700-749; experiments/pursuit_sweep.sh).
+# such chases (seeds 600-649, confirmed on 700-749; experiments/pursuit_sweep.sh).
 pursuit_margin_mps: 60

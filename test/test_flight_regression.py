@@ -17,9 +17,9 @@ from bvr_nodes.models import default_actor_path
 from bvr_nodes.training import evaluate
 
 #: Bounds for the shipped actor (its measured figures, rounded up, plus a margin).
-#: Session 8's actor (phase 10, long orbits), full internal fuel: Experiment 1 lowest
+#: The shipped actor (ten phases, long orbits), full internal fuel: Experiment 1 lowest
 #: 6.05–6.07 km, mean error 48–52 m (the issue's targets, 3 km and 150 m: met); orbits
-#: 5 / 12 / 82 m (the issue's 150 m: met; session 6's actor lost 277 m at 9 km); steps
+#: 5 / 12 / 82 m (the issue's 150 m: met; results/flight/); steps
 #: 10 / 0 / −9 m.
 EXP1_MIN_ALTITUDE_M = 5800.0
 EXP1_MEAN_ALTITUDE_ERROR_M = 150.0

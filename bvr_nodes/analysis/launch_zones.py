@@ -1,7 +1,7 @@
 """Launch-zone sweep: R_max and R_ne of the shipped missile model over altitude x speed x aspect.
 
     bvr-launch-zones                                    # full sweep -> bvr_nodes/models/launch_zones.json
-    bvr-launch-zones --plot docs/weapons/launch_zones.png
+    bvr-launch-zones --plot results/launch_zones/launch_zones.png
     bvr-launch-zones --quick --out /tmp/zones.json      # coarse grid, for tests
 
 What one shot is (the table's meaning is in :mod:`bvr_nodes.core.weapons.launch_zones`):

@@ -76,8 +76,8 @@ SIM_EXIT_WAIT_S = 0.8
 JOIN_SETTLE_S = 0.75
 #: Wall s the simulator may take to join while the actors are frozen; then they are thawed and
 #: the join is awaited for the rest of the startup timeout. A stopped process can hold a Fast
-#: DDS shared-memory port lock that the joining participant then waits on (one CI run in
-#: session 6 timed out here after 120 s; a normal join takes well under a second).
+#: DDS shared-memory port lock that the joining participant then waits on (one CI run
+#: timed out here after 120 s; a normal join takes well under a second).
 JOIN_FROZEN_MAX_S = 15.0
 #: Wall s to wait for the ``end`` event after the simulator exited 0.
 END_EVENT_GRACE_S = 2.0

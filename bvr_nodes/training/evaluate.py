@@ -124,8 +124,8 @@ def rolls_in_level_flight(heading_error_rad: np.ndarray, roll_rad: np.ndarray) -
     """Table 4's "rolls during level flight": rolls past 30° that *start* in level flight.
 
     Level flight begins at the first step with |Δψ| < 5° and |φ| ≤ 30°: the bank still held
-    while the heading comes within 5° is the turn rolling out, not a roll (sessions 1–5 counted
-    it, which made every turn that ended steep count one roll).
+    while the heading comes within 5° is the turn rolling out, not a roll (counting it would make every
+    turn that ends steep count one roll).
     """
     level = np.nonzero((heading_error_rad < math.radians(5.0))
                        & (np.abs(roll_rad) <= math.radians(30.0)))[0]

@@ -274,7 +274,7 @@ def pursuit_speed_mps(spec: FlightSpec, situation: Situation, config: ManeuverCo
     ``pursuit_margin_mps`` > 0 and a track that runs (abs φT < π/2: its velocity points away
     from us), at least V_T + the margin, capped at :data:`PURSUIT_SPEED_CAP_MPS`. Without it an
     opponent that turns cold at the tail escape's 300 m/s is never caught by a pursuit at the
-    cruise's 280 m/s (docs/tactics_history.md, "Session 10")."""
+    cruise's 280 m/s (``experiments/pursuit_sweep.sh``)."""
     v_t, phi_t = situation.v_t_mps, situation.phi_t_rad
     if (config.pursuit_margin_mps <= 0.0 or not situation.s_radar_track
             or not _finite(v_t, phi_t) or abs(phi_t) >= 0.5 * math.pi):

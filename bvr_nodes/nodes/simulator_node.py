@@ -461,6 +461,7 @@ class SimulatorNode(Node):
                 self.publish_event(Event(self.world.time_s, "lockstep_timeout", "", {
                     "aircraft": pending,
                     "stalled_s": {n: round(now - self.last_answer_wall[n], 3) for n in pending}}))
+                self._publish_stats(self.current_ns)  # an observer sees the count at once
                 break
             self._wait(max(remaining, 0.0))
         if self.pace > 0.0:

@@ -7,7 +7,7 @@ round. Prints, per opponent of the seat, the rounds, the mean difference B − A
 its standard error, and how many rounds changed outcome; several pairs of folders (A1 B1 A2 B2
 …, e.g. one per seed set) are pooled.
 
-    .venv/bin/python scripts/paired_results.py docs/experiment2_session13/seeds0 runs/e14_s0
+    .venv/bin/python scripts/paired_results.py results/experiment2/seeds0 results/teachers/turn_cold/seeds0
 """
 
 from __future__ import annotations

@@ -11,6 +11,8 @@ import pytest
 from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.sensing.situation import Situation
 
+pytestmark = pytest.mark.unit
+
 
 def test_gaussian_degrees_and_shoulders():
     mu = fuzzy.score_degrees("S_H", 0.2)

@@ -24,6 +24,8 @@ from pathlib import Path
 import pytest
 from engage_runs import engage_args
 
+from bvr_nodes.orchestrator import domain_in_use
+
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 #: Wall s a round may take to reach its first step on a loaded machine.
@@ -84,13 +86,12 @@ def _finish(proc: subprocess.Popen[str], timeout_s: float) -> int:
         raise
 
 
-def test_a_domain_in_use_is_refused_unless_forced(ros_context, ros_domain: int,
-                                                  tmp_path: Path) -> None:
+def test_a_domain_another_round_uses_is_refused(ros_domain: int, start_node,
+                                                tmp_path: Path) -> None:
     """Issue 28: two rounds on one ``--domain-id`` mixed silently (7 missiles from a rack of
-    4, two ``start`` events each) and both exited 0. This process holds the domain."""
-    import rclpy
-
-    holder = rclpy.create_node("domain_holder", context=ros_context)  # a DDS participant
+    4, two ``start`` events each) and both exited 0. Here a simulator holds the domain."""
+    start_node("simulator_node", "-p", "mode:=realtime")
+    assert _wait(lambda: domain_in_use(ros_domain), 30.0)
     out = tmp_path / "run"
     run = subprocess.run(engage_args(out, "--actor-model", "pid", "--no-record",
                                      "--domain-id", str(ros_domain)),
@@ -98,9 +99,9 @@ def test_a_domain_in_use_is_refused_unless_forced(ros_context, ros_domain: int,
     assert run.returncode == 2, run.stderr[-3000:]
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1, run.stderr
-    assert f"ROS_DOMAIN_ID {ros_domain} is in use" in lines[0] and "--force-domain" in lines[0]
+    assert f"another round uses ROS_DOMAIN_ID {ros_domain}" in lines[0], lines[0]
+    assert "/simulator_node" in lines[0] and "--force-domain" in lines[0], lines[0]
     assert not out.exists()  # nothing started
-    holder.destroy_node()
 
 
 def test_another_rounds_simulator_on_a_forced_domain_ends_the_round(

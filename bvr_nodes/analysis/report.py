@@ -518,7 +518,7 @@ def acmi_record(eng: Engagement, title: str) -> RunRecord:
 # --------------------------------------------------------------------------- markdown
 
 def _detail(e: dict) -> str:
-    skip = {"time_s", "kind", "aircraft", "stats", "status"}
+    skip = {"time_s", "kind", "aircraft", "stats", "status", "round"}  # round: the run id
     parts = []
     for k, v in e.items():
         if k in skip:

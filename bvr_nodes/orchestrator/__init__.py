@@ -52,6 +52,19 @@ ends the round: the message names the node and its log, every other child is sto
 recorder with SIGINT, so the bag is still readable) and ``bvr-engage`` exits 1. SIGINT or
 SIGTERM to ``bvr-engage`` stops everything within 5 s (bag finalised) and exits 130.
 
+| fault | seen by | what happens (exit status 1, ``summary.json`` with ``end_reason``) |
+| --- | --- | --- |
+| a node that stops answering (``kill -STOP``, a hang) | the simulator's ``lockstep_timeout`` events | one line at the first time-out names the aircraft and its node (a stopped process by pid); after ``--hang-grace`` (30 s) without an answer the round ends naming it (``node_hung``) |
+| another round on the domain (``--force-domain``, or two started at once) | every event carries its round's id (drawn per round, ``summary.json`` ``round_id``); the graph listing a node of this round twice | the round ends naming the other simulator or the doubled nodes (``foreign_round``) |
+| the recorder killed (``kill -9``) | its exit | the round ends (``node_failed``); the bag is repaired in place before ``bvr-engage`` exits (:func:`bvr_nodes.bag_repair.repair_bag`, one line, ``summary.json`` ``bag_repair``), unless the disk has no room for the copy |
+
+Before anything starts: every flag against the limits the simulator applies
+(:mod:`bvr_nodes.nodes.limits`), the scenario (names ROS accepts, JSBSim model names that JSBSim
+has, no duplicate keys, at most :data:`~bvr_nodes.core.common.config.MAX_AIRCRAFT` aircraft),
+the actor model loaded as ``actor_node`` loads it, and a ``--domain-id`` on which this host
+already runs another round (a ``/bvr_engage`` or ``/simulator_node`` seen there) is refused
+unless ``--force-domain``; each is one line and exit status 2.
+
 Children die with the orchestrator, whatever kills it (``kill -9`` included, during start-up
 too): each is started with ``prctl(PR_SET_PDEATHSIG)`` (:func:`~bvr_nodes.orchestrator.supervise._die_with_parent`), SIGTERM for
 the recorder (it still closes its bag) and the teleop seat (it restores the terminal), SIGKILL
@@ -81,14 +94,16 @@ Flags:
 | ``--rounds`` | 1 | seeded rounds, with a progress bar and a Table 5-style summary |
 | ``--no-record`` | off | no recorder, no bag |
 | ``--random-geometry`` | off | each round starts in a geometry drawn from its seed (:mod:`bvr_nodes.core.simulation.geometry`, the expert dataset's ranges) |
-| ``--domain-id`` | probed | ``ROS_DOMAIN_ID`` of the graph |
-| ``--startup-timeout`` | 120 | wall s for the graph to reach step 0 |
+| ``--domain-id`` | probed | ``ROS_DOMAIN_ID`` of the graph; refused when another round runs there |
+| ``--force-domain`` | off | use ``--domain-id`` even so (the rounds' ids still tell them apart: the round ends) |
+| ``--startup-timeout`` | 120 | wall s for the graph to reach step 0 (0 < s ≤ 600, the simulator's limit) |
+| ``--hang-grace`` | 30 | wall s an aircraft may go without answering a lockstep step before the round ends naming its node |
 
 Outputs (``<out>``; with ``--rounds N`` one ``round_<i>/`` each, plus the tables):
 
 | path | content |
 | --- | --- |
-| ``summary.json`` | :func:`summarise`: outcome, kills, crashes, missiles fired, sim / wall time, real-time factor, start-up time, peak RSS per node |
+| ``summary.json`` | :func:`summarise`: outcome, kills, crashes, missiles fired, sim / wall time, real-time factor, start-up time, peak RSS per node; ``simulator_counters`` and each actor's ``actor_counters`` (rejected, clamped, wait_timeouts); ``round_id``; ``bag_repair`` when the bag was repaired |
 | ``events.jsonl`` | every ``/engagement/events`` message, as received |
 | ``bag/`` | rosbag2 (MCAP) of every topic (``recorder_node``) |
 | ``scenario.yaml``, ``params.yaml``, ``fastdds.xml`` | exactly what the nodes were given (the profile only if the environment names none) |
@@ -96,19 +111,20 @@ Outputs (``<out>``; with ``--rounds N`` one ``round_<i>/`` each, plus the tables
 | ``logs/<node>.log`` | stdout and stderr of each node |
 | ``rounds.json``, ``table5.md`` | ``--rounds``: every round's summary, the per-side table |
 
-Exit status: 0 every round ended; 1 a node failed, or the round's results could not be written;
-2 bad arguments, scenario, missing model or an ``--out`` that cannot be written; 130
-interrupted.
+Exit status: 0 every round ended; 1 a node failed, hung past ``--hang-grace`` or met another
+round on its domain, or the round's results could not be written; 2 bad arguments, scenario,
+missing or unloadable model, a domain another round uses, or an ``--out`` that cannot be
+written; 130 interrupted.
 
 Modules (each imports only those above it in this table):
 
 | module | role | public names |
 | --- | --- | --- |
-| :mod:`~bvr_nodes.orchestrator.graph` | the round as data: settings, seats, processes, parameters | ``SEATS``, ``RED_SEAT``, ``SEAT_NODES``, ``TACTICAL_SEATS``, ``RECORDER_QUEUE_DEPTH``, ``EngageError``, ``Interrupted``, ``EngageOptions``, ``NodeSpec``, ``seats_of``, ``round_scenario``, ``graph_nodes``, ``start_phases``, ``endpoints``, ``base_parameters``, ``node_parameters``, ``check_artifacts`` |
+| :mod:`~bvr_nodes.orchestrator.graph` | the round as data: settings, seats, processes, parameters | ``SEATS``, ``RED_SEAT``, ``SEAT_NODES``, ``TACTICAL_SEATS``, ``RECORDER_QUEUE_DEPTH``, ``EngageError``, ``Interrupted``, ``NodeDied``, ``NodeHung``, ``ForeignRound``, ``StartupTimeout``, ``EngageOptions``, ``NodeSpec``, ``seats_of``, ``round_scenario``, ``graph_nodes``, ``start_phases``, ``endpoints``, ``base_parameters``, ``node_parameters``, ``check_artifacts`` |
 | :mod:`~bvr_nodes.orchestrator.environment` | the isolated DDS graph: domain probing, Fast DDS profile, the children's environment | ``DOMAIN_RANGE``, ``domain_in_use``, ``free_domain``, ``FASTDDS_PROFILE``, ``FASTDDS_PROFILE_VARS``, ``graph_env``, ``child_env`` |
 | :mod:`~bvr_nodes.orchestrator.supervise` | node processes (death signal, signals, reaping, idling) and the round's files (atomic writes, disk reserve) | ``DRAIN_WINDOW_S``, ``DRAIN_IDLE_SHARE``, ``DRAIN_MAX_S``, ``RESERVE_BYTES``, ``RESERVE_NAME``, ``DISK_LOW_BYTES``, ``PDEATHSIG``, ``PR_SET_PDEATHSIG``, ``Child``, ``signal_all``, ``wait_all``, ``escalate``, ``wait_for_idle``, ``write_atomic``, ``os_error_text``, ``disk_note``, ``hold_reserve``, ``release_reserve`` |
 | :mod:`~bvr_nodes.orchestrator.summary` | what the event log says: summary, deterministic events, Table 5, the printed lines | ``WALL_CLOCK_STATS``, ``DELIVERY_COUNTERS``, ``summarise``, ``deterministic_events``, ``table5``, ``markdown_table``, ``summary_text`` |
-| :mod:`~bvr_nodes.orchestrator.ros_side` | the orchestrator's own rclpy participant | ``_RosSide`` |
+| :mod:`~bvr_nodes.orchestrator.ros_side` | the orchestrator's own rclpy participant; the probe for another round on a domain | ``_RosSide``, ``ROUND_NODES``, ``rounds_on_domain`` |
 | :mod:`~bvr_nodes.orchestrator.round` | one round, start to summary | ``ESCALATE_S``, ``SIM_EXIT_WAIT_S``, ``SIM_END_EXIT_S``, ``JOIN_SETTLE_S``, ``JOIN_FROZEN_MAX_S``, ``END_EVENT_GRACE_S``, ``Round``, ``external_seat_help`` |
 | :mod:`~bvr_nodes.orchestrator.cli` | the console script: flags, rounds loop, exit status, Table 5 files | ``parse_args``, ``main`` |
 
@@ -139,8 +155,12 @@ from bvr_nodes.orchestrator.graph import (
     TACTICAL_SEATS,
     EngageError,
     EngageOptions,
+    ForeignRound,
     Interrupted,
+    NodeDied,
+    NodeHung,
     NodeSpec,
+    StartupTimeout,
     base_parameters,
     check_artifacts,
     endpoints,
@@ -150,6 +170,7 @@ from bvr_nodes.orchestrator.graph import (
     seats_of,
     start_phases,
 )
+from bvr_nodes.orchestrator.ros_side import ROUND_NODES, rounds_on_domain
 from bvr_nodes.orchestrator.round import (
     END_EVENT_GRACE_S,
     ESCALATE_S,
@@ -209,16 +230,21 @@ __all__ = [
     "RED_SEAT",
     "RESERVE_BYTES",
     "RESERVE_NAME",
+    "ROUND_NODES",
     "SEATS",
     "SEAT_NODES",
     "SIM_END_EXIT_S",
     "SIM_EXIT_WAIT_S",
+    "StartupTimeout",
     "TACTICAL_SEATS",
     "WALL_CLOCK_STATS",
     "Child",
     "EngageError",
     "EngageOptions",
+    "ForeignRound",
     "Interrupted",
+    "NodeDied",
+    "NodeHung",
     "NodeSpec",
     "Round",
     "base_parameters",
@@ -241,6 +267,7 @@ __all__ = [
     "parse_args",
     "release_reserve",
     "round_scenario",
+    "rounds_on_domain",
     "seats_of",
     "signal_all",
     "start_phases",

@@ -144,12 +144,17 @@ def main(argv: list[str] | None = None) -> int:
     else:
         seed0 = args.seed
     if args.domain_id is not None and not args.force_domain and domain_in_use(args.domain_id):
-        # Two rounds on one domain mix silently (each takes the other's messages).
-        _refuse(f"--domain-id {args.domain_id}: ROS_DOMAIN_ID {args.domain_id} is in use "
-                "on this host (another round, or a node started by hand); choose another, "
-                "leave --domain-id out for a free one, or pass --force-domain to share it "
-                "(an external seat's node started first)")
-        return 2
+        # Two rounds on one domain mix silently (each takes the other's messages); a user's
+        # own node there (an external seat's tactics, started first) is no other round.
+        from bvr_nodes.orchestrator.ros_side import rounds_on_domain
+
+        others = rounds_on_domain(args.domain_id)
+        if others:
+            _refuse(f"--domain-id {args.domain_id}: another round uses ROS_DOMAIN_ID "
+                    f"{args.domain_id} on this host ({', '.join(others)} there); choose "
+                    "another, leave --domain-id out for a free one, or pass --force-domain "
+                    "to share it")
+            return 2
     rounds = args.rounds
     bar = None
     if rounds > 1:

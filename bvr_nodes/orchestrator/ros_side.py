@@ -8,6 +8,7 @@ who has matched whom).
 | name | what |
 | --- | --- |
 | ``_RosSide`` | the participant (used by :class:`~bvr_nodes.orchestrator.round.Round` only) |
+| ``ROUND_NODES``, ``rounds_on_domain`` | the nodes every round has; which of them a domain holds already |
 """
 
 from __future__ import annotations
@@ -20,6 +21,49 @@ from typing import Any
 
 from bvr_nodes.orchestrator.environment import graph_env
 from bvr_nodes.orchestrator.graph import SEAT_NODES, TACTICAL_SEATS, NodeSpec, endpoints
+
+#: Nodes every round's graph has (``bvr-engage``'s own participant, the simulator): one of
+#: them on a domain means another round there (any other node may be a user's, such as the
+#: external seat's tactics, started before ``bvr-engage``).
+ROUND_NODES = ("/bvr_engage", "/simulator_node")
+
+
+def rounds_on_domain(domain_id: int, listen_s: float = 4.0) -> list[str]:
+    """The :data:`ROUND_NODES` a participant on ``domain_id`` sees within ``listen_s``
+    (stops at the first): whether another round runs there. A participant with Fast DDS's
+    default discovery (a node started by hand) was seen after 2-3 s here; a round's (its
+    profile announces every 250 ms) at once. The participant joins with the
+    graph's Fast DDS profile: Fast DDS reads a profile once per process, at its first
+    participant, and the rounds' own participant must get it."""
+    import tempfile
+    import time
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.signals import SignalHandlerOptions
+
+    from bvr_nodes.orchestrator.environment import FASTDDS_PROFILE
+
+    with tempfile.NamedTemporaryFile("w", suffix=".xml", prefix="bvr_engage_") as profile:
+        profile.write(FASTDDS_PROFILE)
+        profile.flush()
+        os.environ.update({k: v for k, v in graph_env(domain_id, Path(profile.name)).items()
+                           if k.startswith(("ROS_AUTOMATIC", "FASTRTPS_"))})
+        context = Context()
+        rclpy.init(context=context, domain_id=domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            node = rclpy.create_node("bvr_engage_probe", context=context, enable_rosout=False,
+                                     start_parameter_services=False)
+            deadline = time.monotonic() + listen_s
+            while True:
+                seen = sorted({f"{ns.rstrip('/')}/{n}" for n, ns in
+                               node.get_node_names_and_namespaces()} & set(ROUND_NODES))
+                if seen or time.monotonic() >= deadline:
+                    return seen
+                time.sleep(0.05)
+        finally:
+            rclpy.try_shutdown(context=context)
 
 
 class _RosSide:

@@ -273,7 +273,9 @@ class Round:
             self.sim = self._start(last[0], env)
             self._write_graph(domain, "starting")
             if frozen:
-                joined = lambda: ros.node_up(last[0]) and ros.events_matched()
+                def joined() -> bool:
+                    return ros.node_up(last[0]) and ros.events_matched()
+
                 try:
                     self._wait(joined, min(JOIN_FROZEN_MAX_S, self.opts.startup_timeout_s),
                                "the simulator to join", ros.spin)
@@ -347,9 +349,8 @@ class Round:
             event = {"kind": "unparsed", "data": data}
         if not isinstance(event, dict):
             event = {"kind": "unparsed", "data": data}
-        # The round id tells this round's simulator from another's on the same domain; the
-        # log keeps the event as the world made it (same seed, same log, in every round).
-        round_id = event.pop("round", "")
+        # The round id tells this round's simulator from another's on the same domain.
+        round_id = event.get("round", "")
         if round_id != self.opts.round_id:
             if self.fault is None:
                 self.fault = ForeignRound(

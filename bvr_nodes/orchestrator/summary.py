@@ -99,11 +99,13 @@ def summarise(events: list[dict], coalitions: dict[str, str],
 
 def deterministic_events(events: list[dict]) -> list[dict]:
     """The event log without its wall-clock fields (:data:`WALL_CLOCK_STATS` and
-    :data:`DELIVERY_COUNTERS` of ``end``): what two lockstep runs with the same seed must
-    agree on (lockstep timeouts, rejected and clamped commands stay: they change the flight)."""
+    :data:`DELIVERY_COUNTERS` of ``end``) and without each event's ``round`` (the id of the
+    run, new every time): what two lockstep runs with the same seed must agree on (lockstep
+    timeouts, rejected and clamped commands stay: they change the flight)."""
     out = []
     for e in events:
         e = json.loads(json.dumps(e))
+        e.pop("round", None)
         stats = e.get("stats")
         if isinstance(stats, dict):
             e["stats"] = {k: v for k, v in stats.items() if k not in WALL_CLOCK_STATS

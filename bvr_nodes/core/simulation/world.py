@@ -214,7 +214,7 @@ class World:
             cmd = commands.get(name)
             if cmd is not None:
                 ac.apply(cmd)
-        for name, ac in live:
+        for _name, ac in live:
             ac.advance(FRAMES_PER_STEP)
         self.step_count += 1
         t1 = self.time_s

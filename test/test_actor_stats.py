@@ -18,7 +18,7 @@ from bvr_nodes.nodes import convert
 from bvr_nodes.nodes.contract import ACTOR_COUNTERS
 from bvr_nodes.nodes.qos import CHAIN_QOS, STATS_QOS
 
-pytestmark = pytest.mark.unit
+pytestmark = pytest.mark.graph
 
 
 def test_rejected_and_clamped_setpoints_are_counted_on_actor_stats(ros_context,

@@ -19,6 +19,8 @@ from bvr_nodes.core.tactics import bayes, expert
 from bvr_nodes.core.tactics.bayes import MANEUVER_NODE, PriorConfig, TacticSelector
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, Maneuver
 
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
+
 N_TRAIN = 6000
 
 
@@ -100,7 +102,7 @@ def test_nan_evidence_is_left_out_not_a_state(selector):
     hard, virtual = selector.evidence(s)
     assert "S_A" not in hard and not virtual
     assert hard == {"S_H": "Z", "S_V": "Z", "S_D": "S", "W": "N", "S": "Y", "G": "N",
-                    "F": "Y", "L": "N", "C": "Y"}
+                    "F": "Y", "L": "N", "C": "Y", "T": "N"}
     p = selector.posterior_array(hard)
     # Left out = summed over the prior of S_A, which is neither of its states on its own.
     prior = selector.model.get_cpds("S_A")

@@ -23,6 +23,8 @@ from bvr_nodes.core.tactics.bayes import TacticSelector
 from bvr_nodes.nodes import share_path
 from bvr_nodes.training import dataset, train_tactics
 
+pytestmark = pytest.mark.unit
+
 N_ENGAGEMENTS = 4
 
 
@@ -121,8 +123,11 @@ def test_training_writes_artifacts_that_reload_to_the_same_posteriors(made,
     assert meta["round_trip_max_abs_diff"] == {"bif": 0.0, "xmlbif": 0.0, "npz": 0.0}
     assert (stem.parent / "tactics_dataset.json").is_file()
     # A fresh fit on the same rows (same seed) gives the same network as both files hold.
+    # A dataset with the threat column fits the eleven parents (T last).
+    assert tuple(meta["variables"]) == fuzzy.THREAT_VARIABLES
     refit = TacticSelector.fit([train_tactics.hard_evidence(r) for r in train_rows],
-                               [r["expert_maneuver"] for r in train_rows], seed=0)
+                               [r["expert_maneuver"] for r in train_rows], seed=0,
+                               variables=fuzzy.THREAT_VARIABLES)
     loaded = [TacticSelector.load(stem.with_suffix(s)) for s in (".bif", ".xmlbif")]
     for r in rows[:300]:
         hard = {v: s for v, s in train_tactics.hard_evidence(r).items() if s is not None}

@@ -67,10 +67,11 @@ def test_nan_gives_no_state_and_no_degrees():
 def test_situation_without_track():
     s = Situation(w_missile_warning=True, s_radar_track=False, f_inside_area=True)
     states = fuzzy.hard_states(s)
-    assert tuple(states) == fuzzy.VARIABLES
+    assert tuple(states) == fuzzy.ALL_VARIABLES
     assert all(states[v] is None for v in fuzzy.SCORE_VARIABLES)
     assert states["W"] == "Y" and states["S"] == "N" and states["F"] == "Y"
-    assert fuzzy.known(states) == {"W": "Y", "S": "N", "G": "N", "F": "Y", "L": "N", "C": "N"}
+    assert fuzzy.known(states) == {"W": "Y", "S": "N", "G": "N", "F": "Y", "L": "N", "C": "N",
+                                   "T": "N"}
     degrees = fuzzy.membership_degrees(s)
     assert degrees["S_A"] is None and degrees["W"] == {"Y": 1.0, "N": 0.0}
 
@@ -78,11 +79,11 @@ def test_situation_without_track():
 def test_situation_with_track():
     s = Situation(s_a=0.9, s_h=-0.3, s_v=0.0, s_d=0.2, s_radar_track=True, l_launch_cue=True)
     assert fuzzy.hard_states(s) == {"S_A": "P", "S_H": "N", "S_V": "Z", "S_D": "S", "W": "N",
-                                    "S": "Y", "G": "N", "F": "Y", "L": "Y", "C": "Y"}
+                                    "S": "Y", "G": "N", "F": "Y", "L": "Y", "C": "Y", "T": "N"}
 
 
 def test_parameters_are_plain_data():
     p = fuzzy.parameters()
-    assert set(p) == set(fuzzy.VARIABLES)
+    assert set(p) == set(fuzzy.ALL_VARIABLES)
     assert json.loads(json.dumps(p)) == p
     assert [d["state"] for d in p["S_D"]] == ["L", "S"]

@@ -68,6 +68,7 @@ from bvr_nodes.core.simulation.runner import (
 )
 from bvr_nodes.core.tactics.doctrine_family import MEMBERS
 from bvr_nodes.core.tactics.doctrines import DOCTRINES, DoctrineConfig, keep_in_radius_m
+from bvr_nodes.core.tactics.expert import THREAT_VARIANTS
 from bvr_nodes.core.tactics.maneuvers import ManeuverConfig, load_maneuver_config
 from bvr_nodes.core.tactics.tactic_tables import (
     TacticTables,
@@ -101,6 +102,7 @@ class Settings:
     | actor_model | the actor's state_dict (``controller`` ``actor``) |
     | network | the ``bayes`` seat's network (``.bif`` with its ``.npz`` beside it, or the ``.npz``) |
     | disengage_when_empty | ``bayes`` / ``expert`` seats disengage when out of missiles |
+    | expert_threat | ``expert`` seat: how the hand rules read the threat parent T (:data:`~bvr_nodes.core.tactics.expert.THREAT_VARIANTS`; ``--expert-threat``) |
     | maneuver_config | ``bayes`` seat: :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys (``--maneuver-config``; the node's ``maneuver_config``); empty: the library defaults |
     """
 
@@ -111,6 +113,7 @@ class Settings:
     network: str = dataclasses.field(default_factory=lambda: model_path("tactics.bif"))
     disengage_when_empty: bool = False
     maneuver_config: dict[str, Any] = dataclasses.field(default_factory=dict)
+    expert_threat: str = "ignore"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -167,6 +170,9 @@ def make_pilot(seat: str, scenario: Scenario, settings: Settings) -> TacticalPil
                   if settings.maneuver_config else None)
         tactician = Tactician("bayes", _network(settings.network), doctrine_config=area,
                               disengage_when_empty=disengage, config=config)
+    elif seat == "expert":
+        tactician = Tactician(seat, doctrine_config=area, disengage_when_empty=disengage,
+                              expert_threat=settings.expert_threat)
     elif seat in SEATS:
         tactician = Tactician(seat, doctrine_config=area, disengage_when_empty=disengage)
     elif is_network_file(seat):
@@ -270,7 +276,8 @@ def _settings_doc(settings: Settings, seats: Sequence[str], rounds: int, seed: i
                   scenario_path: str) -> dict:
     doc = {"seats": list(seats), "rounds": rounds, "seed": seed,
            "max_time_s": settings.max_time_s, "controller": settings.controller,
-           "scenario": scenario_path, "disengage_when_empty": settings.disengage_when_empty}
+           "scenario": scenario_path, "disengage_when_empty": settings.disengage_when_empty,
+           "expert_threat": settings.expert_threat}
     if settings.controller == "actor":
         doc["actor_model"] = {"path": settings.actor_model,
                               "sha256": file_sha256(settings.actor_model)}
@@ -371,6 +378,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    "maneuver_config (default: the library defaults)")
     p.add_argument("--disengage-when-empty", action="store_true",
                    help="bayes / expert seats disengage when out of missiles")
+    p.add_argument("--expert-threat", choices=THREAT_VARIANTS, default="ignore",
+                   help="how the expert seat reads the threat parent T (default ignore: the "
+                   "hand rules)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                    help="worker processes, or CPUs of --ray local (default: the CPU count)")
     p.add_argument("--ray", default=os.environ.get("RAY_ADDRESS"), metavar="ADDRESS",
@@ -429,7 +439,7 @@ def main(argv: list[str] | None = None) -> int:
             return fail(f"--maneuver-config: {exc}")
     settings = Settings(base, float(args.max_time_s or base.max_time_s), args.controller,
                         str(args.actor_model), str(args.network), args.disengage_when_empty,
-                        maneuvers)
+                        maneuvers, args.expert_threat)
     out = args.out or Path("runs") / (
         f"tournament__s{args.seed}__{datetime.now().strftime('%Y%m%d-%H%M%S')}")
     doc = tournament(args.seats, args.rounds, args.seed, settings, scenario_path, out,

@@ -92,10 +92,10 @@ VERSION = 1
 SIDES: tuple[str, str] = ("red", "blue")
 SCORE_COLUMNS: tuple[str, ...] = tuple(fuzzy.SOURCE_FIELD[v] for v in fuzzy.SCORE_VARIABLES)
 DEGREE_COLUMNS: tuple[str, ...] = tuple(
-    f"mu_{v}_{s}" for v in fuzzy.VARIABLES for s in fuzzy.STATES[v])
+    f"mu_{v}_{s}" for v in fuzzy.ALL_VARIABLES for s in fuzzy.STATES[v])
 COLUMNS: tuple[str, ...] = (
     "engagement", "split", "side", "coalition", "step", "time_s", *SCORE_COLUMNS,
-    *fuzzy.VARIABLES, *DEGREE_COLUMNS, "expert_rule", "expert_maneuver", "flown_maneuver")
+    *fuzzy.ALL_VARIABLES, *DEGREE_COLUMNS, "expert_rule", "expert_maneuver", "flown_maneuver")
 
 
 @dataclass(frozen=True)
@@ -147,7 +147,7 @@ def situation_row(sit: Any) -> dict[str, str]:
     """Scores, hard states and membership degrees of a situation as CSV cells."""
     values = fuzzy.values_of(sit)
     row: dict[str, str] = {c: _fmt(float(getattr(sit, c))) for c in SCORE_COLUMNS}
-    for v in fuzzy.VARIABLES:
+    for v in fuzzy.ALL_VARIABLES:
         x = values[v]
         row[v] = fuzzy.state(v, x) or ""
         mu = fuzzy.degrees(v, x)
@@ -179,8 +179,10 @@ def _controller(kind: str, path: str | None) -> Controller:
 
 
 def fly(spec: EngagementSpec, controller: str, actor_path: str | None,
-        sample_every: int) -> tuple[list[dict[str, str]], dict[str, Any]]:
-    """Fly one engagement; its rows (without ``split``) and a summary for the sidecar."""
+        sample_every: int, threat: str = "ignore") -> tuple[list[dict[str, str]], dict[str, Any]]:
+    """Fly one engagement; its rows (without ``split``) and a summary for the sidecar; both
+    seats fly (and the rows are labelled by) the expert with threat variant ``threat``
+    (:data:`~bvr_nodes.core.tactics.expert.THREAT_VARIANTS`)."""
     pilots = {}
     for ac in spec.scenario.aircraft:
         # The PID has integrators: one per seat. The actor is stateless: one per process.
@@ -188,7 +190,7 @@ def fly(spec: EngagementSpec, controller: str, actor_path: str | None,
             else _controller(controller, actor_path)
         pilots[ac.name] = TacticalPilot(
             Tactician("expert", decision_period_s=_GATE.decision_period_s,
-                      hysteresis=_GATE.hysteresis), ctrl)
+                      hysteresis=_GATE.hysteresis, expert_threat=threat), ctrl)
     result = run_engagement(spec.scenario, pilots, record=True)
     coalition = {a.name: a.coalition for a in spec.scenario.aircraft}
     rows: list[dict[str, str]] = []
@@ -197,9 +199,9 @@ def fly(spec: EngagementSpec, controller: str, actor_path: str | None,
             continue
         for name, sit in rec.situations.items():
             row = situation_row(sit)
-            states = {v: (row[v] or None) for v in fuzzy.VARIABLES}
-            rule = expert.rule_from_states(states)
-            label = expert.RULES[rule - 1][1].value
+            states = {v: (row[v] or None) for v in fuzzy.ALL_VARIABLES}
+            rule = expert.rule_from_states(states, threat)
+            label = expert.maneuver_of_rule(rule).value
             row.update({"engagement": str(spec.engagement), "side": name,
                         "coalition": coalition[name], "step": str(rec.step),
                         "time_s": f"{rec.time_s:.1f}", "expert_rule": str(rule),
@@ -221,10 +223,10 @@ def _fly_star(args: tuple) -> tuple[list[dict[str, str]], dict[str, Any]]:
 
 
 def generate(specs: Sequence[EngagementSpec], controller: str, actor_path: str | None,
-             sample_every: int, workers: int,
-             progress: bool = False) -> Iterable[tuple[list[dict[str, str]], dict[str, Any]]]:
+             sample_every: int, workers: int, progress: bool = False,
+             threat: str = "ignore") -> Iterable[tuple[list[dict[str, str]], dict[str, Any]]]:
     """Fly every engagement (in id order, ``workers`` processes); yields (rows, summary)."""
-    jobs = [(s, controller, actor_path, sample_every) for s in specs]
+    jobs = [(s, controller, actor_path, sample_every, threat) for s in specs]
     if workers <= 1:
         _worker_init(controller)
         for i, job in enumerate(jobs):
@@ -258,7 +260,7 @@ def _sha256(path: Path) -> str:
 def read_rows(path: str | Path) -> list[dict[str, str]]:
     """The rows of a dataset CSV (strings; empty = unknown). The contact columns (C and its
     degrees) may be missing: a dataset written before C existed (a nine-parent fit)."""
-    optional = {"C", *(f"mu_C_{s}" for s in fuzzy.STATES["C"])}
+    optional = {v for c in ("C", "T") for v in (c, *(f"mu_{c}_{s}" for s in fuzzy.STATES[c]))}
     with open(path, newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
         missing = [c for c in COLUMNS if c not in (reader.fieldnames or ()) and c not in optional]
@@ -272,8 +274,11 @@ def make_dataset(out_dir: str | Path, engagements: int, seed: int = 0, controlle
                  sample_every: int = 5, test_fraction: float = 0.2,
                  out_of_area_grace_s: float = 60.0, scenario: str | None = None,
                  geometry: GeometryConfig | None = None, progress: bool = False,
-                 command: str = "") -> dict[str, Any]:
-    """Fly, label, split and write ``dataset.csv`` + ``dataset.json``; returns the sidecar."""
+                 command: str = "", threat: str = "ignore") -> dict[str, Any]:
+    """Fly, label, split and write ``dataset.csv`` + ``dataset.json``; returns the sidecar
+    (``threat``: the expert's threat variant, :data:`~bvr_nodes.core.tactics.expert.THREAT_VARIANTS`)."""
+    if threat not in expert.THREAT_VARIANTS:
+        raise ConfigError(f"--expert-threat: {threat!r} is not one of {expert.THREAT_VARIANTS}")
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: {controller!r} is not one of {CONTROLLERS}")
     if controller == "actor":
@@ -311,7 +316,7 @@ def make_dataset(out_dir: str | Path, engagements: int, seed: int = 0, controlle
         writer = csv.DictWriter(fh, fieldnames=COLUMNS)
         writer.writeheader()
         for rows, summary in generate(specs, controller, actor_path, sample_every, workers,
-                                      progress):
+                                      progress, threat):
             part = split[summary["engagement"]]
             summary["split"] = part
             summaries.append(summary)
@@ -328,7 +333,7 @@ def make_dataset(out_dir: str | Path, engagements: int, seed: int = 0, controlle
         "seed": seed, "engagement_seeds": [s.seed for s in specs],
         "controller": {"kind": controller, "actor_path": actor_path,
                        "actor_sha256": _sha256(Path(actor_path)) if actor_path else None},
-        "labeller": "expert", "tactics": {"policy": "expert",
+        "labeller": "expert", "expert_threat": threat, "tactics": {"policy": "expert",
                                          "decision_period_s": _GATE.decision_period_s,
                                          "hysteresis": _GATE.hysteresis},
         "scenario": scenario, "max_time_s": max_time_s,
@@ -368,13 +373,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default=None, help="base scenario (default: the package's)")
     ap.add_argument("--out", default="out/tactics_dataset", help="output folder")
     ap.add_argument("--quiet", action="store_true", help="no per-engagement progress lines")
+    ap.add_argument("--expert-threat", choices=expert.THREAT_VARIANTS, default="ignore",
+                    help="how the expert (pilot and labeller) reads the threat parent T "
+                    "(default ignore: the hand rules)")
     args = ap.parse_args(argv)
     command = " ".join(["bvr-make-dataset", *(sys.argv[1:] if argv is None else argv)])
     try:
         side = make_dataset(args.out, args.engagements, args.seed, args.controller,
                             args.actor_path, args.workers, args.max_time_s, args.sample_every,
                             args.test_fraction, args.out_of_area_grace_s, args.scenario,
-                            progress=not args.quiet, command=command)
+                            progress=not args.quiet, command=command,
+                            threat=args.expert_threat)
     except (ConfigError, FileNotFoundError) as exc:
         print(f"bvr-make-dataset: {exc}", file=sys.stderr)
         return 2

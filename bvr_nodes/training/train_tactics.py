@@ -63,7 +63,7 @@ TARGET_ACCURACY = 0.90
 
 def hard_evidence(row: Mapping[str, str]) -> Hard:
     """Hard state of every network variable from a CSV row (``None`` = unknown)."""
-    return {v: (row.get(v) or None) for v in fuzzy.VARIABLES}
+    return {v: (row.get(v) or None) for v in fuzzy.ALL_VARIABLES}
 
 
 def soft_evidence(row: Mapping[str, str]) -> tuple[Hard, Soft]:
@@ -229,7 +229,8 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
     summary = {k: v for k, v in sidecar.items() if k != "per_engagement"}
     # A dataset written before the contact parent C existed has no C column: its labels never
     # saw C, so it fits the paper's nine-parent network (which loads and flies as it did).
-    variables = fuzzy.VARIABLES if "C" in train_rows[0] else fuzzy.PAPER_VARIABLES
+    variables = (fuzzy.THREAT_VARIABLES if "T" in train_rows[0] and train_rows[0]["T"]
+                 else fuzzy.VARIABLES if "C" in train_rows[0] else fuzzy.PAPER_VARIABLES)
     selector = TacticSelector.fit(train_ev, train_y, prior, seed, metadata={
         "dataset": summary, "command": command}, variables=variables)
     fit_s = time.perf_counter() - t0

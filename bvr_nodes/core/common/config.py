@@ -423,9 +423,9 @@ class SensorsConfig:
     rwr_launch_hold_s: float = field(default=2.0, metadata=_range(0.2, 60.0))
     # Timeline discipline: inside the threat's range with its radar on us, a shot within ~4 s.
     threat_shot_rate_per_s: float = field(default=0.25, metadata=_range(0.0, 10.0))
-    # Fly-outs of the missile model (bvr-missile-defence): 30-40 km head-on flights average
-    # about 800 m/s over the ground.
-    threat_missile_speed_mps: float = field(default=800.0, metadata=_range(100.0, 3000.0))
+    # Fly-outs of the missile model (results/missile_defence): head-on, launch range / time
+    # of flight is 990-1090 m/s from 15 to 40 km.
+    threat_missile_speed_mps: float = field(default=1000.0, metadata=_range(100.0, 3000.0))
     threat_memory_s: float = field(default=90.0, metadata=_range(1.0, 600.0))
     threat_default_range_m: float = field(default=40000.0, metadata=_range(1000.0, 500000.0))
 

@@ -53,18 +53,23 @@ from bvr_nodes.core.sensing.situation import Situation
 #: What S_A is (:func:`bvr_nodes.core.sensing.situation.angle_advantage`), recorded with a network.
 S_A_DEFINITION = "angle_advantage"
 
-#: Network variables in canonical order: the four scores, then the binaries (C last).
+#: Network variables in canonical order: the four scores, then the binaries (C, then T last).
 SCORE_VARIABLES: tuple[str, ...] = ("S_A", "S_H", "S_V", "S_D")
-BINARY_VARIABLES: tuple[str, ...] = ("W", "S", "G", "F", "L", "C")
-VARIABLES: tuple[str, ...] = SCORE_VARIABLES + BINARY_VARIABLES
-#: The paper's nine parents (networks fitted before C existed have exactly these).
+BINARY_VARIABLES: tuple[str, ...] = ("W", "S", "G", "F", "L", "C", "T")
+#: Every variable a network may have, in canonical order.
+ALL_VARIABLES: tuple[str, ...] = SCORE_VARIABLES + BINARY_VARIABLES
+#: The ten parents with contact C (no threat parent T).
+VARIABLES: tuple[str, ...] = ALL_VARIABLES[:-1]
+#: The paper's nine parents (no C, no T).
 PAPER_VARIABLES: tuple[str, ...] = VARIABLES[:-1]
+#: The eleven parents with the threat parent T (the shot belief, :mod:`~bvr_nodes.core.sensing.threat`).
+THREAT_VARIABLES: tuple[str, ...] = ALL_VARIABLES
 
 #: Situation field feeding each network variable.
 SOURCE_FIELD: dict[str, str] = {
     "S_A": "s_a", "S_H": "s_h", "S_V": "s_v", "S_D": "s_d",
     "W": "w_missile_warning", "S": "s_radar_track", "G": "g_datalink_guidance",
-    "F": "f_inside_area", "L": "l_launch_cue", "C": "c_contact",
+    "F": "f_inside_area", "L": "l_launch_cue", "C": "c_contact", "T": "t_threat",
 }
 
 _BINARY = frozenset(BINARY_VARIABLES)
@@ -154,7 +159,7 @@ def values_of(situation: Situation) -> dict[str, float]:
     """The crisp input of every network variable, as floats (NaN = unknown); a radar track is
     a contact (C = 1 whenever S = 1, as the sensors report it, also for a hand-built
     situation)."""
-    values = {v: float(getattr(situation, SOURCE_FIELD[v])) for v in VARIABLES}
+    values = {v: float(getattr(situation, SOURCE_FIELD[v])) for v in ALL_VARIABLES}
     if situation.s_radar_track:
         values["C"] = 1.0
     return values

@@ -12,8 +12,9 @@ from what the aircraft itself observes (never the opponent's ground truth):
 | shot belief (:class:`ShotBelief`) | P(an opponent missile is in the air at us), an estimated time to impact | below |
 
 The shot belief is the timeline discipline of a trained pilot, as a probability: while an
-emitter holds us (RWR) and we are inside its missile range (its R_max at us, nose on, from own
-track of it; unknown range counts as inside), the opponent is taken to fire at a rate of
+emitter holds us (RWR) and we are inside its missile range (its R_max at us for the aspect we
+show it, from its altitude and speed as own radar last saw them; the range is own track's,
+else the last one; unknown counts as inside), the opponent is taken to fire at a rate of
 ``threat_shot_rate_per_s``. A fired shot that the RWR would have indicated and did not is
 ruled out, so the unseen hazard is that rate × (1 − ``rwr_launch_share``). A shot stays in the
 air for the flight time of its launch range at ``threat_missile_speed_mps`` (the mean speed of
@@ -100,8 +101,8 @@ class ShotBelief:
         | argument | meaning |
         | --- | --- |
         | rwr_on | an opponent radar holds us now |
-        | emitter_range_m | own radar range to that emitter (NaN: not tracked) |
-        | threat_range_m | its R_max at us (NaN: unknown, counts as inside) |
+        | emitter_range_m | own radar range to that emitter (NaN: not tracked; the last range is kept) |
+        | threat_range_m | its R_max at us for the aspect we show (NaN: unknown, counts as inside) |
         | launch_indicated | a launch indication began this step |
         | warned | the missile-warning receiver hears a seeker (W) |
         """
@@ -110,8 +111,8 @@ class ShotBelief:
         self._last_time_s = time_s
         if math.isfinite(emitter_range_m):
             self._last_range_m = emitter_range_m
-        inside = not (math.isfinite(emitter_range_m) and math.isfinite(threat_range_m)) \
-            or emitter_range_m <= threat_range_m
+        r = self._last_range_m  # untracked now: the last range we had
+        inside = not (math.isfinite(r) and math.isfinite(threat_range_m)) or r <= threat_range_m
         if rwr_on and inside and dt > 0.0:
             h = p.shot_rate_per_s * (1.0 - p.launch_share) * dt
             self._exposed.append((time_s, h, self._tof_s(emitter_range_m)))

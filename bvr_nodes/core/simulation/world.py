@@ -154,6 +154,7 @@ class World:
         # RWR launch indications by target: (launch time, shooter), and the shot beliefs.
         self._indications: dict[str, list[tuple[float, str]]] = {n: [] for n in self.names}
         self._new_indication = dict.fromkeys(self.names, False)
+        self._emitter_seen: dict[str, tuple[float, float]] = {}  # last tracked (altitude, speed)
         cfg = self.scenario.sensors
         params = ThreatParams(cfg.threat_shot_rate_per_s, cfg.rwr_launch_share,
                               cfg.threat_missile_speed_mps, cfg.threat_memory_s,
@@ -401,17 +402,22 @@ class World:
             s = self.states[shown[-1][1]]
             launch_bearing = frames.bearing_of_enu_vector(s.east_m - own.east_m,
                                                           s.north_m - own.north_m)
-        # Own track of an emitter gives its range and its missile's reach at us (nose on).
+        # Its missile's reach at us: R_max from its altitude and speed (own track of it, else
+        # the last one, else ours) against the aspect we show it now (cold: far shorter).
         emitter_range = threat_range = math.nan
-        if track is not None and track.target in emitters:
-            emitter_range = track.range_m
-            speed = math.sqrt(track.v_east_mps ** 2 + track.v_north_mps ** 2
-                              + track.v_up_mps ** 2)
-            # Its altitude as the situation's ΔH reads it (tangent-plane curvature corrected).
-            altitude = own.altitude_m + track.up_m - own.up_m + (
-                track.east_m ** 2 + track.north_m ** 2 - own.east_m ** 2 - own.north_m ** 2
-            ) / (2.0 * EARTH_RADIUS_M)
-            threat_range = self.zones.r_max_m(altitude, speed, 0.0)
+        if emitters:
+            if track is not None and track.target in emitters:
+                emitter_range = track.range_m
+                altitude = own.altitude_m + track.up_m - own.up_m + (
+                    track.east_m ** 2 + track.north_m ** 2 - own.east_m ** 2
+                    - own.north_m ** 2) / (2.0 * EARTH_RADIUS_M)
+                speed = math.sqrt(track.v_east_mps ** 2 + track.v_north_mps ** 2
+                                  + track.v_up_mps ** 2)
+                self._emitter_seen[name] = (altitude, speed)
+            altitude, speed = self._emitter_seen.get(name, (own.altitude_m, own.airspeed_mps))
+            course = frames.bearing_of_enu_vector(own.v_east_mps, own.v_north_mps)
+            aspect = abs(frames.wrap_pi(course - rwr_bearing))
+            threat_range = self.zones.r_max_m(altitude, speed, aspect)
         new = self._new_indication[name]
         self._new_indication[name] = False
         est = self._beliefs[name].update(t, bool(emitters) and self.alive[name], emitter_range,

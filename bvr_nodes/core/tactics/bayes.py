@@ -281,7 +281,7 @@ class TacticSelector:
 
     def __init__(self, model: DiscreteBayesianNetwork, metadata: Mapping[str, Any] | None = None):
         self.model = model
-        self.variables = tuple(v for v in VARIABLES if v in set(model.nodes()))
+        self.variables = tuple(v for v in fuzzy.ALL_VARIABLES if v in set(model.nodes()))
         self._check_structure()
         # The runtime form owns the fast path; sharing its metadata dict keeps updates (e.g.
         # the training figures) in what save() writes to every artifact.

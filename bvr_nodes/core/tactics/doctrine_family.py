@@ -27,7 +27,7 @@ Its rule book (first match wins):
 
 | # | situation | maneuver |
 | --- | --- | --- |
-| 1 | shoot_back, shot at (RWR launch or W), track, missile left, look elapsed, nothing under support | weapon_launch (fires back) |
+| 1 | shoot_back, shot at (RWR launch or W), track inside its R_max, missile left, look elapsed, nothing under support | weapon_launch (fires back) |
 | 2 | W | tail_escape the ``on_warning`` way |
 | 3 | the warning ended less than ``recommit_s`` ago | tail_escape (stay cold) |
 | 4 | F = N | directional_attack |
@@ -219,7 +219,8 @@ class FamilyDoctrine(Doctrine):
     def rule(self, situation: Situation) -> int:
         s, p = situation, self.params
         shot_at = s.rwr_launch or s.w_missile_warning
-        if p.shoot_back and shot_at and self._can_shoot(s):
+        if p.shoot_back and shot_at and self._can_shoot(s) \
+                and s.delta_d_m <= shot_ranges_m(s)[0]:  # NaN: no shot
             return 1
         if s.w_missile_warning:
             return 2

@@ -35,6 +35,16 @@ Why, rule by rule:
 8. A track was held and lost: search; the S pattern about the last track bearing (then P_az)
    sweeps a wider radar sector while it advances.
 
+The threat parent T (a shot at us believed in the air, :mod:`~bvr_nodes.core.sensing.threat`)
+is read by the hand rules only through a *threat variant* (:data:`THREAT_VARIANTS`); the
+plain expert (``ignore``, the default and the ``expert`` seat) flies the table above:
+
+| variant | rule added (W = N, T = Y) | why |
+| --- | --- | --- |
+| ``ignore`` | none | the hand rules as fitted by the paper's network |
+| ``defend`` | before rule 3: tail_escape (drag from the shooter's RWR bearing) | the fly-outs (``results/missile_defence``): a drag begun at launch defeats every shot from 25 km and beyond; begun at the warning only 1 in 3 at 25 km |
+| ``support_then_defend`` | after rule 3 (own missile supported first): tail_escape | a shot of ours already in the air is worth finishing; defend as soon as it needs no support |
+
 S_A and S_V are left out on purpose: these are the hand rules of a pilot who does not weigh
 aspect (S_A, the angle advantage) or a speed difference, the baseline the learned teacher
 (:mod:`bvr_nodes.training.improve_tactics`) has to beat. They stay in the
@@ -66,14 +76,26 @@ RULES: tuple[tuple[int, Maneuver, str], ...] = (
 )
 
 
-def rule_from_states(states: Mapping[str, str | None]) -> int:
-    """Number of the first rule (module table) that matches the hard ``states``."""
+#: How the hand rules read the threat parent T (module table).
+THREAT_VARIANTS: tuple[str, ...] = ("ignore", "defend", "support_then_defend")
+#: The rule number of the threat rule (it follows the eight of :data:`RULES`).
+THREAT_RULE = 9
+
+
+def rule_from_states(states: Mapping[str, str | None], threat: str = "ignore") -> int:
+    """Number of the first rule (module table) that matches the hard ``states``; with a
+    threat variant other than ``ignore``, :data:`THREAT_RULE` where it applies."""
+    believed = threat != "ignore" and states.get("T") == fuzzy.YES
     if states.get("W") == fuzzy.YES:
         return 1
     if states.get("F") == fuzzy.NO:
         return 2
+    if believed and threat == "defend":
+        return THREAT_RULE
     if states.get("G") == fuzzy.YES:
         return 3
+    if believed:
+        return THREAT_RULE
     if states.get("L") == fuzzy.YES:
         return 4
     if states.get("S") == fuzzy.YES:
@@ -85,14 +107,19 @@ def rule_from_states(states: Mapping[str, str | None]) -> int:
     return 8
 
 
-def maneuver_from_states(states: Mapping[str, str | None]) -> Maneuver:
+def maneuver_of_rule(rule: int) -> Maneuver:
+    """The maneuver of rule number ``rule`` (:data:`RULES`, or the threat rule)."""
+    return Maneuver.TAIL_ESCAPE if rule == THREAT_RULE else RULES[rule - 1][1]
+
+
+def maneuver_from_states(states: Mapping[str, str | None], threat: str = "ignore") -> Maneuver:
     """The expert's maneuver for hard ``states`` (network variable → state, ``None`` unknown)."""
-    return RULES[rule_from_states(states) - 1][1]
+    return maneuver_of_rule(rule_from_states(states, threat))
 
 
-def choose(situation: Situation) -> Maneuver:
-    """The expert's maneuver for ``situation``."""
-    return maneuver_from_states(fuzzy.hard_states(situation))
+def choose(situation: Situation, threat: str = "ignore") -> Maneuver:
+    """The expert's maneuver for ``situation`` (``threat``: :data:`THREAT_VARIANTS`)."""
+    return maneuver_from_states(fuzzy.hard_states(situation), threat)
 
 
 def synthetic_situation(rng: np.random.Generator) -> Situation:

@@ -9,7 +9,7 @@ freely) and the fire flag. Every setpoint is finite: missing information falls b
 | --- | --- | --- | --- | --- | --- | --- |
 | directional_attack | P_az | 6000 m | 280 m/s | 0.8 | no | P_az → own heading |
 | climbing_expansion | T_az | 8000 m | 280 m/s | 0.5 | no | T_az → T_last → P_az → own heading |
-| tail_escape | M_az + π | 6000 m | 300 m/s | 0.0 | no | M_az + π → T_az + π → own |
+| tail_escape | M_az + π | 6000 m | 300 m/s | 0.0 | no | M_az + π → T_az + π → RWR bearing + π → own |
 | offset_guidance | G_az + π/6 | 6000 m | 280 m/s | 0.8 | no | G_az + π/6 → T_az + π/6 → own |
 | s_maneuver | C_az = base ± A | 6000 m | 280 m/s | 0.3 | no | base: T_az → T_last → P_az → own |
 | weapon_launch | hold own | hold own | hold own | 1.0 | L and not G | directional-attack values |
@@ -324,8 +324,10 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
         return _fly(config.climbing_expansion, _first_finite(t_az, t_last, p_az, own),
                     pursuit_speed_mps(config.climbing_expansion, situation, config))
     if m is Maneuver.TAIL_ESCAPE:
-        # Run from the missile; without its bearing, from the launcher's track.
-        away = _first_finite(situation.missile_bearing_rad + math.pi, t_az + math.pi, own)
+        # Run from the missile; without its bearing, from the launcher's track, else from
+        # the emitter the radar warning receiver hears.
+        away = _first_finite(situation.missile_bearing_rad + math.pi, t_az + math.pi,
+                             situation.rwr_bearing_rad + math.pi, own)
         if config.escape_offset_rad > 0.0 and math.isfinite(situation.missile_bearing_rad):
             away = _nearer(own, away + config.escape_offset_rad, away - config.escape_offset_rad)
         return _fly(config.tail_escape, away)
@@ -353,7 +355,10 @@ def _nearer(own: float, a: float, b: float) -> float:
     """Of headings ``a`` and ``b``, the one fewer radians from ``own`` (``a`` without own)."""
     if not math.isfinite(own):
         return a
-    turn = lambda h: abs(math.remainder(h - own, 2.0 * math.pi))
+
+    def turn(h: float) -> float:
+        return abs(math.remainder(h - own, 2.0 * math.pi))
+
     return b if turn(b) < turn(a) else a
 
 

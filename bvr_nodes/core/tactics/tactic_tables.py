@@ -57,8 +57,10 @@ from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, MANEUVERS, Maneuver
 MANEUVER_NODE = "Maneuver"
 VARIABLES = fuzzy.VARIABLES
 STATES: dict[str, tuple[str, ...]] = {**fuzzy.STATES, MANEUVER_NODE: MANEUVER_NAMES}
-#: Parent sets a network may have: all ten, or the paper's nine (fitted before C existed).
-LAYOUTS: tuple[tuple[str, ...], ...] = (VARIABLES, fuzzy.PAPER_VARIABLES)
+#: Parent sets a network may have: the ten with C, the paper's nine, or eleven with the
+#: threat parent T.
+LAYOUTS: tuple[tuple[str, ...], ...] = (VARIABLES, fuzzy.PAPER_VARIABLES,
+                                        fuzzy.THREAT_VARIABLES)
 
 
 def table_shape(variables: Sequence[str] = VARIABLES) -> tuple[int, ...]:
@@ -71,7 +73,8 @@ def check_layout(variables: Sequence[str]) -> tuple[str, ...]:
     variables = tuple(variables)
     if variables not in LAYOUTS:
         raise ValueError(f"variables {list(variables)}, expected {list(VARIABLES)} "
-                         f"(or the paper's nine, {list(fuzzy.PAPER_VARIABLES)})")
+                         f"(or the paper's nine, {list(fuzzy.PAPER_VARIABLES)}, or with T, "
+                         f"{list(fuzzy.THREAT_VARIABLES)})")
     return variables
 
 

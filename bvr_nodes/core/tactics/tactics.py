@@ -167,6 +167,7 @@ class Tactician:
     | hysteresis | 0.1 | posterior margin to switch, [0, 1] |
     | doctrine_config | :class:`~bvr_nodes.core.tactics.doctrines.DoctrineConfig` defaults | doctrines and the disengage: operational area, memory |
     | keep_in_area | ``None`` | ``bayes`` / ``expert``: bend every heading away from the operational area's boundary as the doctrines do (:func:`~bvr_nodes.core.tactics.doctrines.keep_in`); ``None``: as the network's metadata says (``keep_in_area``), else off |
+    | expert_threat | ``ignore`` | ``expert``: how the hand rules read the threat parent T (:data:`~bvr_nodes.core.tactics.expert.THREAT_VARIANTS`) |
     | disengage_when_empty | ``None`` | ``bayes`` / ``expert``: disengage when out of missiles (module docstring); ``None``: as the network's metadata says (a network learnt with the disengage, :mod:`bvr_nodes.training.improve_tactics`, flies with it), else off; the doctrines always do |
 
     A wrong policy, a missing network or an out-of-range value raises ``ValueError`` naming
@@ -178,11 +179,15 @@ class Tactician:
                  decision_period_s: float = 1.0, hysteresis: float = 0.1,
                  doctrine_config: doctrines.DoctrineConfig | None = None,
                  disengage_when_empty: bool | None = None,
-                 keep_in_area: bool | None = None) -> None:
+                 keep_in_area: bool | None = None, expert_threat: str = "ignore") -> None:
         if policy not in POLICIES:
             raise ValueError(f"policy: {policy!r} is not one of {POLICIES}")
         if policy == "bayes" and selector is None:
             raise ValueError("selector: policy 'bayes' needs a fitted network")
+        if expert_threat not in expert.THREAT_VARIANTS:
+            raise ValueError(f"expert_threat: {expert_threat!r} is not one of "
+                             f"{expert.THREAT_VARIANTS}")
+        self.expert_threat = expert_threat
         lo, hi = DECISION_PERIOD_RANGE_S
         if not lo <= decision_period_s <= hi:
             raise ValueError(f"decision_period_s: {decision_period_s} is out of range [{lo}, {hi}]")
@@ -250,7 +255,7 @@ class Tactician:
             return dict(_ONE_HOT[Maneuver.TAIL_ESCAPE])
         if self.selector is not None:
             return self.selector.posterior(situation, soft=self.soft_evidence)
-        return dict(_ONE_HOT[expert.choose(situation)])
+        return dict(_ONE_HOT[expert.choose(situation, self.expert_threat)])
 
     def maneuver_setpoint(self, maneuver: Maneuver, situation: Situation) -> Setpoint:
         """The library's setpoint of ``maneuver`` with this aircraft's T_last and keep-in."""

@@ -30,6 +30,7 @@ TOOLS = {
     "bvr-repair-bag": "bvr_nodes.bag_repair:main",
     "bvr-tournament": "bvr_nodes.analysis.tournament:main",
     "bvr-launch-zones": "bvr_nodes.analysis.launch_zones:main",
+    "bvr-missile-defence": "bvr_nodes.analysis.missile_defence:main",
     "bvr-calibration": "bvr_nodes.analysis.calibration:main",
 }
 

@@ -35,12 +35,14 @@ import yaml
 
 from bvr_nodes.core.common.config import ConfigError, Scenario, from_dict
 from bvr_nodes.core.simulation.geometry import GeometryConfig, random_aircraft
+from bvr_nodes.core.tactics.doctrine_family import MEMBERS
 from bvr_nodes.core.tactics.doctrines import DOCTRINES, keep_in_radius_m
 from bvr_nodes.core.tactics.tactic_tables import runtime_path
 from bvr_nodes.models import default_actor_path, model_path
 
-#: Rule opponents nobody fitted the AI to (:mod:`bvr_nodes.core.tactics.doctrines`).
-DOCTRINE_SEATS: tuple[str, ...] = DOCTRINES
+#: Rule opponents nobody fitted the AI to (:mod:`bvr_nodes.core.tactics.doctrines`), and the
+#: parametric family's league, validation and test members (``league-0``, ...).
+DOCTRINE_SEATS: tuple[str, ...] = (*DOCTRINES, *MEMBERS)
 SEATS: tuple[str, ...] = ("expert", "bayes", *DOCTRINE_SEATS, "human", "scripted", "external")
 #: The red coalition's seat (the AI under test).
 RED_SEAT = "bayes"

@@ -131,6 +131,7 @@ class ManeuverConfig:
     | escape_offset_rad | rad | 0 | tail escape from a warned missile: heading M_az + π ± this, the side nearer own heading; 0 = drag (Table 1), π/2 = beam (a notch) |
     | fire_zone | - | 1 | weapon launch: fire only when ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot now (:func:`shot_ranges_m`); 1 = on the cue alone (the paper), 0 = inside R_ne |
     | search_memory_s | s | 0 | S maneuver and climbing expansion without a track: steer about the last track's bearing for this long after losing it (T_last, :class:`TrackMemory`); 0 = the penetration point at once (Table 1) |
+    | notch_above_m | m | inf | tail escape from a warned missile whose shooter (the track) flies at least this far above us: beam it (M_az ± π/2, the side nearer own heading) instead of the drag, because a look-down seeker loses a beaming target in the Doppler notch (``results/missile_defence``: beam at the warning defeats look-down shots the drag does not); inf = never (Table 1) |
     | pursuit_margin_mps | m/s | 0 | S maneuver and climbing expansion on a track that runs (its velocity within 90° of the line of sight, abs φT < π/2): fly at least V_T + this, at most :data:`PURSUIT_SPEED_CAP_MPS` (:func:`pursuit_speed_mps`); 0 = the maneuver's own speed (Table 1) |
 
     (*) The default is the scenario origin, which lies between the two start points.
@@ -152,6 +153,7 @@ class ManeuverConfig:
     fire_zone: float = field(default=1.0, metadata=_rng(0.0, 1.0))
     search_memory_s: float = field(default=0.0, metadata=_rng(0.0, 600.0))
     pursuit_margin_mps: float = field(default=0.0, metadata=_rng(0.0, 200.0))
+    notch_above_m: float = field(default=math.inf, metadata=_rng(0.0, math.inf))
 
     @classmethod
     def from_dict(cls, data: typing.Mapping[str, typing.Any]) -> ManeuverConfig:
@@ -328,8 +330,11 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
         # the emitter the radar warning receiver hears.
         away = _first_finite(situation.missile_bearing_rad + math.pi, t_az + math.pi,
                              situation.rwr_bearing_rad + math.pi, own)
-        if config.escape_offset_rad > 0.0 and math.isfinite(situation.missile_bearing_rad):
-            away = _nearer(own, away + config.escape_offset_rad, away - config.escape_offset_rad)
+        offset = config.escape_offset_rad
+        if situation.delta_h_m >= config.notch_above_m:  # False for NaN: no track
+            offset = math.pi / 2.0
+        if offset > 0.0 and math.isfinite(situation.missile_bearing_rad):
+            away = _nearer(own, away + offset, away - offset)
         return _fly(config.tail_escape, away)
     if m is Maneuver.OFFSET_GUIDANCE:
         off = config.offset_angle_rad

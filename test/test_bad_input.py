@@ -308,6 +308,7 @@ def _scenario_with(tmp_path: Path, old: str, new: str, name: str) -> Path:
     ("model_path", "aircraft[1].model: '../../../../etc/passwd' is not a JSBSim model"),
     ("unknown_model", "aircraft[1].model: JSBSim has no aircraft model 'f17'"),
     ("duplicate_seed", "duplicate key 'seed'"),
+    ("missing_zones", "rules.launch_zones_file: cannot read launch-zone table"),
 ])
 def test_bvr_engage_refuses_what_ros_or_jsbsim_would_refuse_before_it_starts(
         tmp_path: Path, kind: str, says: str) -> None:
@@ -322,6 +323,9 @@ def test_bvr_engage_refuses_what_ros_or_jsbsim_would_refuse_before_it_starts(
                        'coalition: blue\n    model: "../../../../etc/passwd"'),
         "unknown_model": ("coalition: blue\n    model: f16", "coalition: blue\n    model: f17"),
         "duplicate_seed": ("seed: 0\n", "seed: 0\nseed: 5\n"),
+        # A value only the core checks (the simulator's World): it died in the graph.
+        "missing_zones": ("marker_rate_hz: 1.0\n", "marker_rate_hz: 1.0\nrules:\n"
+                          "  launch_zones_file: /nonexistent/zones.json\n"),
     }[kind]
     path = _scenario_with(tmp_path, old, new, kind)
     proc, _ = _run(BVR_ENGAGE, "--scenario", path, "--out", tmp_path / "out")

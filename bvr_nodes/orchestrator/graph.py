@@ -24,6 +24,7 @@ a node is up, the round's ROS 2 parameter file; and the two ways a round ends ea
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import secrets
 from collections.abc import Iterable
@@ -328,6 +329,14 @@ def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: E
     return params
 
 
+@functools.lru_cache(maxsize=4)
+def _load_actor_once(path: str, _mtime_ns: int) -> None:
+    """Load an actor file once per version (``--rounds`` checks it for every round)."""
+    from bvr_nodes.core.flight.policy import load_actor
+
+    load_actor(path)
+
+
 def check_artifacts(seats: dict[str, str], opts: EngageOptions,
                     scenario: dict[str, Any] | None = None) -> None:
     """Fail early (``ConfigError``) on a missing or unloadable actor or network, naming the
@@ -338,10 +347,10 @@ def check_artifacts(seats: dict[str, str], opts: EngageOptions,
         raise ConfigError(f"--actor-model: {opts.actor_model} does not exist (train one with "
                           "bvr-train-actor, or fly the PID baseline with --actor-model pid)")
     if ai and opts.actor_model != "pid":
-        from bvr_nodes.core.flight.policy import ModelLoadError, load_actor
+        from bvr_nodes.core.flight.policy import ModelLoadError
 
         try:  # what actor_node does at start-up: names, shapes, weights
-            load_actor(opts.actor_model)
+            _load_actor_once(str(opts.actor_model), Path(opts.actor_model).stat().st_mtime_ns)
         except ModelLoadError as exc:
             raise ConfigError(f"--actor-model: {exc}") from None
     if scenario is not None:

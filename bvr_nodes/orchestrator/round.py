@@ -90,6 +90,20 @@ SIM_END_EXIT_S = 10.0
 
 # --------------------------------------------------------------------------- one round
 
+def _check_world(scenario: dict[str, Any], path: Path) -> None:
+    """Build the World the simulator will build (JSBSim aircraft, launch-zone table, ...), so
+    that a value only the core checks fails here, in one line, before any node starts (it
+    cost a graph start-up and a misleading message). ~0.5 s."""
+    from bvr_nodes.core.common.config import Scenario, from_dict
+    from bvr_nodes.core.simulation.world import World
+
+    os.environ.setdefault("JSBSIM_DEBUG", "0")  # no JSBSim banner on this process's stdout
+    try:
+        World(from_dict(Scenario, scenario))
+    except (ConfigError, ValueError) as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
 class Round:
     """One engagement: start the graph, supervise it, stop it, summarise (the sequence in
     :mod:`bvr_nodes.orchestrator`)."""
@@ -129,6 +143,7 @@ class Round:
         scenario = round_scenario(base, seats, self.opts.seed, self.opts.max_time_s,
                                   random_geometry=self.opts.random_geometry,
                                   fly_on_s=self.opts.fly_on_s)
+        _check_world(scenario, self.opts.scenario)
         nodes = graph_nodes(seats, self.opts.record, self.opts.live)
         try:
             config_dir: Path | None = share_path("config")

@@ -5,7 +5,7 @@
 
 | argument | default | meaning |
 | --- | --- | --- |
-| ``blue`` | ``expert`` | blue seat: ``expert``, ``bayes``, ``aggressive``, ``disciplined``, ``defensive``, ``scripted`` or ``external`` (``human`` needs a terminal: use ``bvr-engage --blue human``) |
+| ``blue`` | ``expert`` | blue seat: ``expert``, ``bayes``, ``aggressive``, ``disciplined``, ``defensive``, a doctrine family member (``league-0`` ... ``league-7``, ``validation-0`` ... ``-5``, ``test-0`` ... ``-5``), ``scripted`` or ``external`` (``human`` needs a terminal: use ``bvr-engage --blue human``) |
 | ``scenario`` | ``""`` | scenario YAML; empty = the package's ``config/scenario_default.yaml`` |
 | ``bag`` | ``""`` | record to this bag folder (must not exist); empty = no recorder |
 | ``seed`` | ``-1`` | the engagement's seed (``simulator_node`` ``seed``); -1 = the scenario's |
@@ -33,6 +33,27 @@ SEAT_NODES = {
     "aggressive": ("situation_node", "tactics_node", "actor_node"),
     "disciplined": ("situation_node", "tactics_node", "actor_node"),
     "defensive": ("situation_node", "tactics_node", "actor_node"),
+    # The parametric doctrine family's league, validation and test members.
+    "league-0": ("situation_node", "tactics_node", "actor_node"),
+    "league-1": ("situation_node", "tactics_node", "actor_node"),
+    "league-2": ("situation_node", "tactics_node", "actor_node"),
+    "league-3": ("situation_node", "tactics_node", "actor_node"),
+    "league-4": ("situation_node", "tactics_node", "actor_node"),
+    "league-5": ("situation_node", "tactics_node", "actor_node"),
+    "league-6": ("situation_node", "tactics_node", "actor_node"),
+    "league-7": ("situation_node", "tactics_node", "actor_node"),
+    "validation-0": ("situation_node", "tactics_node", "actor_node"),
+    "validation-1": ("situation_node", "tactics_node", "actor_node"),
+    "validation-2": ("situation_node", "tactics_node", "actor_node"),
+    "validation-3": ("situation_node", "tactics_node", "actor_node"),
+    "validation-4": ("situation_node", "tactics_node", "actor_node"),
+    "validation-5": ("situation_node", "tactics_node", "actor_node"),
+    "test-0": ("situation_node", "tactics_node", "actor_node"),
+    "test-1": ("situation_node", "tactics_node", "actor_node"),
+    "test-2": ("situation_node", "tactics_node", "actor_node"),
+    "test-3": ("situation_node", "tactics_node", "actor_node"),
+    "test-4": ("situation_node", "tactics_node", "actor_node"),
+    "test-5": ("situation_node", "tactics_node", "actor_node"),
     "scripted": ("actor_node",),
     "external": ("actor_node",),
 }

@@ -6,14 +6,22 @@
 | ``ros_context`` | module | an initialised ``rclpy.Context`` on that domain (shut down after) |
 | ``start_node`` | function | ``start_node(exe, *ros_args, ns=None) -> NodeProcess``; every process is stopped (SIGINT, then SIGKILL) at teardown |
 
-Domain ids: this file hands out 1..29 (pid-derived, so concurrent pytest runs rarely meet);
-other modules use 30..59 (situation/tactics) and 60..89 (recorder). Discovery is limited to
-this host (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) so tests never reach the network.
+Domain ids are allocated here and nowhere else: :func:`allocate_domains` hands each caller
+(the ``ros_domain`` fixture, or a module that needs its id at import or a block of ids for
+``bvr-engage --domain-id``) ids of :data:`TEST_DOMAINS` that no other caller in this pytest run
+got and that no DDS participant on this host holds (probed, so two suites on one machine do
+not meet). :data:`TEST_DOMAINS` lies inside ROS 2's documented safe range for Linux (0..101),
+below the ids ``bvr-engage`` picks for itself (``orchestrator.DOMAIN_RANGE``). Discovery is
+limited to this host (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) so tests never reach the
+network.
+
+Markers (``pyproject.toml``; every module sets one in ``pytestmark``): ``unit`` (no DDS, fast),
+``graph`` (starts rclpy nodes or node processes), ``slow`` (a module that takes more than
+~20 s). ``./test.sh -m "not slow"`` is the quick loop (CONTRIBUTING.md).
 """
 
 from __future__ import annotations
 
-import itertools
 import os
 import signal
 import subprocess
@@ -26,18 +34,39 @@ import pytest
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # before any rclpy init
 os.environ.setdefault("JSBSIM_DEBUG", "0")  # no JSBSim banner per aircraft
 
-DOMAIN_LO, DOMAIN_HI = 1, 29
-_domains = itertools.count()
+#: ``ROS_DOMAIN_ID`` values of the tests (``orchestrator.DOMAIN_RANGE`` is above them).
+TEST_DOMAINS = (1, 79)
+_allocated: set[int] = set()
 
 
-def _next_domain() -> int:
-    return DOMAIN_LO + (os.getpid() * 7 + next(_domains)) % (DOMAIN_HI - DOMAIN_LO + 1)
+def allocate_domains(n: int = 1) -> tuple[int, int]:
+    """``(lo, hi)``: ``n`` consecutive ``ROS_DOMAIN_ID`` values of :data:`TEST_DOMAINS`, given to
+    no other caller in this pytest run and held by no DDS participant on this host. The search
+    starts at a pid-derived id so that concurrent suites rarely probe the same ids first."""
+    from bvr_nodes.orchestrator.environment import domain_in_use
+
+    lo, hi = TEST_DOMAINS
+    span = hi - lo + 1
+    start = (os.getpid() * 7) % span
+    for k in range(span):
+        first = lo + (start + k) % span
+        block = range(first, first + n)
+        if block[-1] > hi or any(d in _allocated or domain_in_use(d) for d in block):
+            continue
+        _allocated.update(block)
+        return first, block[-1]
+    raise RuntimeError(f"no {n} free ROS_DOMAIN_ID in {TEST_DOMAINS} ({len(_allocated)} taken)")
+
+
+def allocate_domain() -> int:
+    """One ``ROS_DOMAIN_ID`` of this pytest run's own (:func:`allocate_domains`)."""
+    return allocate_domains(1)[0]
 
 
 @pytest.fixture(scope="module")
 def ros_domain() -> Iterator[int]:
     """A ROS_DOMAIN_ID for this test module, exported to os.environ for its lifetime."""
-    domain = _next_domain()
+    domain = allocate_domain()
     saved = os.environ.get("ROS_DOMAIN_ID")
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     try:

@@ -2,7 +2,7 @@
 
 The engagement both test modules look at is flown once per pytest process
 (:func:`shared_run`), through the real console script, in the graph ``bvr-engage`` isolates
-itself (a free ``ROS_DOMAIN_ID`` in 170..230, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``).
+itself (a free ``ROS_DOMAIN_ID`` in ``orchestrator.DOMAIN_RANGE``, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@
 | :func:`node_command` | a node executable: its console script, or ``python -m bvr_nodes.nodes.<exe>`` where none is installed yet |
 | :func:`start` | start a node executable as a :class:`conftest.NodeProcess` in a domain |
 | :func:`scenario_file` | the default scenario at a chosen range, length and marker rate |
-| :class:`ClockPilot` | answers every step of a lockstep simulator with a constant Joy per aircraft (on ``/clock``), records the states and events it hears |
+| :class:`ClockPilot` | answers every step of a lockstep simulator with a constant Joy per aircraft (on ``/clock``, or on each aircraft's state), records the states and events it hears |
 | :func:`free_port` | a TCP port nobody listens on |
 """
 
@@ -76,15 +76,21 @@ def free_port() -> int:
 
 class ClockPilot(Node):
     """Flies every aircraft with a constant Joy, answering each ``/clock`` of the simulator
-    (lockstep: the command is stamped like the step). ``buttons`` per aircraft (fire held)."""
+    (lockstep: the command is stamped like the step). ``buttons`` per aircraft (fire held).
+
+    ``answer_states``: answer an aircraft only once its own ``<ac>/state`` of that step has
+    arrived (the first copy). Lockstep then cannot step past a state this pilot missed: the
+    simulator sends an unanswered state again (``RESEND_S``), so :attr:`states` holds every
+    step however late this node's readers matched."""
 
     def __init__(self, context, buttons: dict[str, int] | None = None,
                  axes: dict[str, tuple[float, ...]] | None = None,
-                 fly: tuple[str, ...] = NAMES) -> None:
+                 fly: tuple[str, ...] = NAMES, answer_states: bool = False) -> None:
         super().__init__("test_clock_pilot", context=context)
         self.buttons = {n: (buttons or {}).get(n, 0) for n in NAMES}
         self.axes = {n: (axes or {}).get(n, NEUTRAL) for n in NAMES}
         self.fly = fly
+        self.answer_states = answer_states
         self.clock: list[int] = []
         self.states: dict[str, dict[int, JointState]] = {n: {} for n in NAMES}
         self.events: list[dict] = []
@@ -92,8 +98,8 @@ class ClockPilot(Node):
         self.pub: dict[str, object] = {}
         self.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK_QOS)
         self.state_subs = {n: self.create_subscription(
-            JointState, f"/{n}/state", lambda m, n=n: self.states[n].setdefault(
-                convert.time_to_ns(m.header.stamp), m), qos.STATE_QOS) for n in NAMES}
+            JointState, f"/{n}/state", lambda m, n=n: self._on_state(n, m), qos.STATE_QOS)
+            for n in NAMES}
         self.create_subscription(String, "/engagement/events",
                                  lambda m: self.events.append(json.loads(m.data)),
                                  qos.EVENTS_QOS)
@@ -105,13 +111,25 @@ class ClockPilot(Node):
         for n in self.fly:
             self.pub[n] = self.create_publisher(Joy, f"/{n}/control", qos.CONTROL_QOS)
 
+    def _answer(self, n: str, stamp: int) -> None:
+        joy = Joy(axes=[float(a) for a in self.axes[n]], buttons=[self.buttons[n]])
+        convert.ns_to_time(stamp, joy.header.stamp)
+        self.pub[n].publish(joy)
+
+    def _on_state(self, n: str, msg: JointState) -> None:
+        stamp = convert.time_to_ns(msg.header.stamp)
+        if stamp in self.states[n]:
+            return  # a copy the simulator sent again; answered already
+        self.states[n][stamp] = msg
+        if self.answer_states and n in self.pub:
+            self._answer(n, stamp)
+
     def _on_clock(self, msg: Clock) -> None:
         stamp = convert.time_to_ns(msg.clock)
         self.clock.append(stamp)
-        for n, pub in self.pub.items():
-            joy = Joy(axes=[float(a) for a in self.axes[n]], buttons=[self.buttons[n]])
-            convert.ns_to_time(stamp, joy.header.stamp)
-            pub.publish(joy)
+        if not self.answer_states:
+            for n in self.pub:
+                self._answer(n, stamp)
         if self.on_step is not None:
             self.on_step(stamp)
 

@@ -19,6 +19,8 @@ from bvr_nodes.core.common.config import Scenario, from_dict
 from bvr_nodes.core.simulation.world import World
 from bvr_nodes.core.weapons.engagement import hold_command
 
+pytestmark = pytest.mark.unit
+
 ALT_M = 10000.0
 
 

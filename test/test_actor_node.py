@@ -8,13 +8,11 @@ import sys
 import time
 
 import pytest
-import yaml
-
-os.environ["ROS_DOMAIN_ID"] = str(120 + os.getpid() % 40)
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-
 import rclpy
+import yaml
+from conftest import allocate_domain
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import String
 
@@ -25,7 +23,10 @@ from bvr_nodes.models import default_actor_path
 from bvr_nodes.nodes import convert
 from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, EVENTS_QOS, STATE_QOS
 
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
 BIN = os.path.dirname(sys.executable)
+DOMAIN_ID = allocate_domain()
 
 
 def _scenario(tmp_path, max_time_s):
@@ -39,7 +40,8 @@ def _scenario(tmp_path, max_time_s):
 
 
 def _start(cmd):
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN_ID)})
 
 
 def _stop(procs):
@@ -55,7 +57,7 @@ def _stop(procs):
 
 @pytest.fixture
 def ros():
-    rclpy.init()
+    rclpy.init(domain_id=DOMAIN_ID)
     node = rclpy.create_node("actor_test")
     yield node
     node.destroy_node()
@@ -77,18 +79,14 @@ def _fly(ros, tmp_path, model, steps, target_heading_rad):
                      f"model_path:={model}", "-p", "sync_setpoint:=false"])]
     try:
         # The simulator starts as soon as the actor connects and runs 250 steps in well under
-        # a second, so the setpoint must reach the actor first. Discovery is asymmetric (our
-        # side may match before the actor's does), hence repeated sends for a while.
+        # a second, so the setpoint must reach the actor first: sent once our writer has
+        # matched the actor's reader, and acknowledged by it (discovery is asymmetric).
         deadline = time.monotonic() + 60
-        matched_at = None
-        while time.monotonic() < deadline:
+        while sp_pub.get_subscription_count() == 0 and time.monotonic() < deadline:
             rclpy.spin_once(ros, timeout_sec=0.05)
-            if ros.count_subscribers("/red/setpoint") > 0:
-                sp_pub.publish(msg)
-                matched_at = matched_at or time.monotonic()
-                if time.monotonic() - matched_at > 1.5:
-                    break
-        assert matched_at is not None, "actor_node never subscribed to /red/setpoint"
+        assert sp_pub.get_subscription_count() > 0, "actor_node never subscribed to /red/setpoint"
+        sp_pub.publish(msg)
+        assert sp_pub.wait_for_all_acked(Duration(seconds=30.0)), "setpoint never acknowledged"
         # event_subscribers: the run is over in well under a second; without the gate it can
         # end (and exit) before this node has matched its transient-local events publisher.
         procs.append(_start([f"{BIN}/simulator_node", "--ros-args", "-p",

@@ -23,6 +23,8 @@ from bvr_nodes.core.flight.aircraft import (
     _state_values,
 )
 
+pytestmark = pytest.mark.unit
+
 ALTITUDE = [f.name for f in fields(AircraftState)].index("altitude_m")
 
 

@@ -25,6 +25,8 @@ from bvr_nodes.analysis.report import Engagement, Series, plot_flight
 from bvr_nodes.core.common.config import ConfigError, load_scenario
 from bvr_nodes.core.flight.policy import ActorCritic, ModelLoadError, load_actor, save_actor
 
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
 BIN = Path(sys.executable).parent
 BVR_ENGAGE = BIN / "bvr-engage"
 BVR_EVAL = BIN / "bvr-eval-actor"

@@ -1,6 +1,6 @@
 """A killed or starved recorder leaves a bag that is recovered (issue 13).
 
-Over real DDS (own ``ROS_DOMAIN_ID`` 90..119, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``):
+Over real DDS (a ``ROS_DOMAIN_ID`` of its own, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``):
 ``recorder_node`` records a publisher of this test and is ``kill -9``-ed, or runs into a real
 write error (a file-size limit, ``RLIMIT_FSIZE``: writes past it fail with EFBIG, the same
 ``OSError`` path as ENOSPC — a real full filesystem needs a mount, i.e. root). Without the
@@ -22,14 +22,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-
-# Not exported to os.environ (other modules export theirs at import): given to rclpy.init and
-# to the recorder's environment.
-DOMAIN_ID = str(90 + os.getpid() % 30)
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-
 import rclpy
+from conftest import allocate_domain
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosbags.interfaces import QosDurability
 from rosbags.rosbag2 import (
@@ -49,7 +45,10 @@ from bvr_nodes.analysis import report
 from bvr_nodes.nodes.qos import EVENTS_QOS, STATE_QOS
 from bvr_nodes.nodes.recorder_node import CLOCK_KEY, to_bag_qos
 
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
 RECORDER = str(Path(sys.executable).with_name("recorder_node"))
+DOMAIN_ID = str(allocate_domain())
 RATE_HZ = 50.0
 RECORD_S = 3.0
 #: What a killed recorder may lose: the flush period (1 s) plus delivery and timer lag.
@@ -71,7 +70,8 @@ def _wait_matched(pubs: list, timeout_s: float = 20.0) -> None:
     while not all(p.get_subscription_count() for p in pubs):
         assert time.monotonic() < deadline, "the recorder never subscribed"
         time.sleep(0.05)
-    time.sleep(0.5)  # its readers match a moment after discovery (a loaded machine)
+    # Matched on the writers' side: from here a reliable writer resends every sample until
+    # the recorder's reader acknowledges it, whenever that reader matches back.
 
 
 def _decode_all(bag: Path) -> dict[str, list]:
@@ -135,6 +135,9 @@ def killed_bag(tmp_path_factory: pytest.TempPathFactory) -> Iterator[KilledBag]:
             msg.pose.pose.position.z = 1000.0 + i
             msg.pose.pose.orientation.w = 1.0
             odom.publish(msg)
+            if i == 0:  # the recorder's reader has it: it matched back (an acknowledgement)
+                assert odom.wait_for_all_acked(Duration(seconds=60.0)), "never acknowledged"
+                t0 = time.monotonic()  # RECORD_S of recording from here
             sent_at.append(time.monotonic())
             if i % 25 == 0:
                 events.publish(String(data=f'{{"kind": "tick", "i": {i}}}'))

@@ -16,6 +16,8 @@ from pathlib import Path
 import pytest
 from catkin_pkg.package import InvalidPackage, parse_package
 
+pytestmark = pytest.mark.graph
+
 REPO = Path(__file__).resolve().parents[1]
 COLCON = str(Path(sys.executable).with_name("colcon"))
 

@@ -11,6 +11,8 @@ import yaml
 from bvr_nodes.core.common.config import ConfigError, Scenario, from_dict, load_scenario
 from bvr_nodes.nodes import share_path
 
+pytestmark = pytest.mark.unit
+
 DEFAULT = share_path("config", "scenario_default.yaml")
 
 

@@ -20,6 +20,8 @@ from bvr_nodes.core.sensing.sensors import SensorReport
 from bvr_nodes.core.simulation.world import World
 from bvr_nodes.nodes import convert, share_path
 
+pytestmark = pytest.mark.graph
+
 
 @pytest.fixture(scope="module")
 def world() -> World:
@@ -325,7 +327,7 @@ def test_every_encoder_puts_a_plain_publishers_bytes_on_the_wire(world: World,
         node.destroy_node()
     finally:
         rclpy.shutdown()
-    for topic, kind, encoded, msg in cases:
+    for topic, _kind, encoded, msg in cases:
         assert got[topic], f"{topic}: nothing received"
         assert bytes(got[topic][0]) == encoded, topic
         assert encoded == convert.exact_cdr(msg), topic

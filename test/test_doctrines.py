@@ -26,6 +26,8 @@ from bvr_nodes.core.tactics.maneuvers import MANEUVERS, Maneuver
 from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.nodes import share_path
 
+pytestmark = pytest.mark.unit
+
 STEP_NS = 200_000_000
 EAST = math.pi / 2.0
 M = Maneuver

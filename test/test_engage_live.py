@@ -9,9 +9,12 @@ import subprocess
 import time
 from pathlib import Path
 
+import pytest
 from engage_runs import engage_args
 
 from bvr_nodes.live.tacview import client_handshake
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 
 def test_live_round_serves_tacview_and_keeps_its_pace(tmp_path: Path) -> None:

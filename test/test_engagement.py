@@ -20,6 +20,8 @@ from bvr_nodes.core.weapons.engagement import (
 )
 from bvr_nodes.core.weapons.launch_zones import default_zones
 
+pytestmark = pytest.mark.unit
+
 ALT_M = 10000.0
 
 

@@ -15,6 +15,8 @@ from bvr_nodes.core.sensing.situation import Situation, assess
 from bvr_nodes.core.tactics import expert
 from bvr_nodes.core.tactics.maneuvers import Maneuver, ManeuverConfig, setpoint
 
+pytestmark = pytest.mark.unit
+
 TRACK = {"s_radar_track": True, "s_a": 0.0, "s_h": 0.0, "s_v": 0.0, "s_d": 0.6}
 
 

@@ -9,10 +9,14 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+from conftest import allocate_domain
 from engage_runs import engage_args
 
+pytestmark = pytest.mark.graph
+
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "external_tactics_node.py"
-DOMAIN = 110 + os.getpid() % 10
+DOMAIN = allocate_domain()
 
 
 def test_an_external_tactics_node_flies_the_blue_seat(tmp_path: Path) -> None:

@@ -16,6 +16,8 @@ from bvr_nodes.core.flight.policy import ActorController
 from bvr_nodes.models import default_actor_path
 from bvr_nodes.training import evaluate
 
+pytestmark = pytest.mark.unit
+
 #: Bounds for the shipped actor (its measured figures, rounded up, plus a margin).
 #: The shipped actor (ten phases, long orbits), full internal fuel: Experiment 1 lowest
 #: 6.05–6.07 km, mean error 48–52 m (the issue's targets, 3 km and 150 m: met); orbits

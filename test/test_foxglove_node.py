@@ -28,6 +28,8 @@ from sensor_msgs.msg import JointState
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 from bvr_nodes.nodes import convert, qos, share_path
 
+pytestmark = pytest.mark.graph
+
 SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")
 
 
@@ -260,7 +262,8 @@ def _connect(port: int, fox) -> FoxgloveClient:
     while True:
         try:
             return FoxgloveClient(port)
-        except (ConnectionRefusedError, ConnectionError):
+        except (ConnectionRefusedError, ConnectionError) as exc:
             if time.monotonic() > deadline or fox.returncode is not None:
-                raise AssertionError(f"foxglove_node not listening: {fox.stderr()[-2000:]}")
+                raise AssertionError(
+                    f"foxglove_node not listening: {fox.stderr()[-2000:]}") from exc
             time.sleep(0.2)

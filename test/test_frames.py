@@ -9,6 +9,8 @@ import pytest
 
 from bvr_nodes.core.common import frames
 
+pytestmark = pytest.mark.unit
+
 LAT0, LON0 = math.radians(30.0), math.radians(120.0)
 
 

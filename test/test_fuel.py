@@ -14,6 +14,8 @@ from bvr_nodes.core.flight.aircraft import LB_TO_KG, Aircraft, Command, InitialC
 from bvr_nodes.training.env import EnvConfig, HeadingEnv
 from bvr_nodes.training.ppo import Args
 
+pytestmark = pytest.mark.unit
+
 F16_INTERNAL_LBS = 2 * 3486.0
 F16_MODEL_LOAD_LBS = 3000.0
 

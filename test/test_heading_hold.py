@@ -18,6 +18,8 @@ from bvr_nodes.core.flight.observation import heading_error_rad
 from bvr_nodes.core.flight.policy import ActorController
 from bvr_nodes.models import default_actor_path
 
+pytestmark = pytest.mark.unit
+
 #: Steady-state heading error allowed (deg): the trim brings it under 0.1°.
 STEADY_HEADING_ERROR_DEG = 0.5
 

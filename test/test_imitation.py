@@ -10,6 +10,8 @@ from bvr_nodes.training.env import VARIANTS
 from bvr_nodes.training.imitation import collect, fit, normalised_action
 from bvr_nodes.training.ppo import Args, train
 
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
+
 
 def test_normalised_action_inverts_to_command():
     cmd = Command(0.25, -0.5, 0.1, 0.8)

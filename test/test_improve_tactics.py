@@ -19,6 +19,8 @@ from bvr_nodes.training import improve_tactics as it
 from bvr_nodes.training.dataset import read_rows
 from bvr_nodes.training.train_tactics import calibration
 
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
+
 # A launch-cue key: track, in R_max, not inside R_ne (the expert launches here).
 LAUNCH = it.teacher_key({"S_A": "Z", "S_H": "Z", "S_V": "Z", "S_D": "S", "W": "N", "S": "Y",
                          "G": "N", "F": "Y", "L": "Y", "C": "Y"}, False)

@@ -6,7 +6,11 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 from bvr_nodes import orchestrator as orch
+
+pytestmark = pytest.mark.unit
 
 LAUNCH = Path(__file__).resolve().parents[1] / "launch" / "engage.launch.py"
 

@@ -19,6 +19,8 @@ from bvr_nodes.core.weapons.launch_zones import (
     zones_from_dict,
 )
 
+pytestmark = pytest.mark.unit
+
 
 def linear_table() -> LaunchZones:
     """R_max = 1000 + 2 h + 10 v - 3000 A (A in rad), R_ne = R_max / 2: trilinear exactly."""

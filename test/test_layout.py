@@ -5,7 +5,11 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 from bvr_nodes.core import ROOMS
+
+pytestmark = pytest.mark.unit
 
 PKG = Path(__file__).resolve().parents[1] / "bvr_nodes"
 ROS = {"rclpy", "rosidl_runtime_py", "builtin_interfaces", "std_msgs", "sensor_msgs", "nav_msgs",

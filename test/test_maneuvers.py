@@ -23,6 +23,8 @@ from bvr_nodes.core.tactics.maneuvers import (
     setpoint,
 )
 
+pytestmark = pytest.mark.unit
+
 CFG = ManeuverConfig()
 TWO_PI = 2.0 * math.pi
 

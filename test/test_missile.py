@@ -20,6 +20,8 @@ from bvr_nodes.core.weapons.engagement import hold_command
 from bvr_nodes.core.weapons.launch_zones import default_zones
 from bvr_nodes.core.weapons.missile import MissileBank, isa
 
+pytestmark = pytest.mark.unit
+
 ALT_M = 10000.0
 MACH09_MPS = 265.0  # Mach 0.9 at 10 km (a = 299.5 m/s)
 DT_S = FRAMES_PER_STEP / SIM_RATE_HZ
@@ -191,7 +193,9 @@ def test_long_shot_needs_datalink_support():
     launcher keeping its radar on the target the datalinked missile hits; with the launcher
     turning away at launch (track lost long before the seeker goes active) the missile flies
     to the last known point, its seeker finds nothing there, and it misses."""
-    beam = lambda t: (0.0, ALT_M, MACH09_MPS)
+    def beam(t: float) -> tuple[float, float, float]:
+        return (0.0, ALT_M, MACH09_MPS)
+
     supported = fly(World(head_on_scenario(40000.0)), lambda t: (90.0, ALT_M, MACH09_MPS), beam)
     assert "hit" in kinds(supported) and "datalink_lost" not in kinds(supported)
 

@@ -33,6 +33,8 @@ from bvr_nodes import orchestrator as orch
 from bvr_nodes.core.common.config import ConfigError
 from bvr_nodes.nodes import convert, share_path
 
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
 STEP_NS = convert.STEP_NS
 PER_STEP_TOPICS = ("/clock", "/{ac}/odom", "/{ac}/state", "/{ac}/sensors", "/{ac}/situation",
                    "/{ac}/setpoint", "/{ac}/tactic", "/{ac}/control")

@@ -24,12 +24,15 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from conftest import allocate_domains
 from engage_runs import engage_args
 
 from bvr_nodes import orchestrator as orch
 
-#: Domain ids of this module (conftest hands out 1..89, bvr-engage probes 170..230).
-DOMAINS = (90, 109)
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+#: Domain ids of this module: a block of its own from conftest (bvr-engage's own are above).
+DOMAINS = allocate_domains(6)
 #: How long the children of a killed orchestrator may take to be gone.
 GONE_WITHIN_S = 5.0
 STARTUP_S = 180.0

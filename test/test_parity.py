@@ -45,6 +45,8 @@ from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.nodes import convert, share_path
 from bvr_nodes.orchestrator import RED_SEAT, deterministic_events
 
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
 SEED = 3
 #: Two rounds of launches, with seekers, misses and the second salvo in flight at the limit.
 MAX_TIME_S = 120.0

@@ -12,6 +12,8 @@ from bvr_nodes.core.flight.policy import (
     to_command,
 )
 
+pytestmark = pytest.mark.unit
+
 
 def test_save_load_round_trip_acts_identically(tmp_path):
     model = ActorCritic()

@@ -15,6 +15,8 @@ from bvr_nodes.training import improve_tactics as it
 from bvr_nodes.training import policy_teacher as pt
 from bvr_nodes.training.dataset import read_rows
 
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
+
 NEAR = "P|Z|Z|S|N|Y|N|Y|N|Y"  # a near track behind the target, no shot: the expert weaves
 
 

@@ -17,6 +17,8 @@ from bvr_nodes.core.flight.policy import load_actor
 from bvr_nodes.training.recipe import learning_settings, load_recipe
 from bvr_nodes.training.train_actor import main, parse_args
 
+pytestmark = pytest.mark.unit
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TINY = """\
 name: tiny

@@ -14,13 +14,10 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-
-DOMAIN_ID = str(60 + os.getpid() % 30)
-os.environ["ROS_DOMAIN_ID"] = DOMAIN_ID
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-
 import rclpy
+from conftest import allocate_domain
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosbags.interfaces import QosDurability, QosReliability
@@ -34,7 +31,10 @@ from std_msgs.msg import String
 from bvr_nodes.nodes.qos import CLOCK_QOS, CONTROL_QOS, EVENTS_QOS, STATE_QOS
 from bvr_nodes.nodes.recorder_node import ensure_type
 
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
 RECORDER = str(Path(sys.executable).with_name("recorder_node"))
+DOMAIN_ID = str(allocate_domain())
 N_MSGS = 20
 EARLY_EVENTS = 3  # published before the recorder starts: transient local must deliver them
 
@@ -53,6 +53,12 @@ def _metadata(bag: Path) -> dict:
     return YAML(typ="safe").load(bag / "metadata.yaml")["rosbag2_bagfile_information"]
 
 
+def _acked(*pubs, timeout_s: float = 10.0) -> None:
+    """Until every matched reader (the recorder's) has acknowledged all of ``pubs``' samples."""
+    for pub in pubs:
+        assert pub.wait_for_all_acked(Duration(seconds=timeout_s)), f"{pub.topic_name}: not acked"
+
+
 def _stop(proc: subprocess.Popen[str]) -> None:
     if proc.poll() is None:
         proc.kill()
@@ -61,7 +67,7 @@ def _stop(proc: subprocess.Popen[str]) -> None:
 
 @pytest.fixture
 def ros_node() -> Iterator[tuple[Node, SingleThreadedExecutor]]:
-    rclpy.init()
+    rclpy.init(domain_id=int(DOMAIN_ID))
     node = Node("recorder_test_publisher")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -108,7 +114,7 @@ def test_records_and_finalises_on_sigint(tmp_path: Path, ros_node) -> None:
             o.pose.pose.position.z = 1000.0 + i
             odom.publish(o)
             executor.spin_once(timeout_sec=0.01)
-        time.sleep(1.0)  # let reliable delivery finish
+        _acked(*pubs)  # reliable delivery finished
         t0 = time.monotonic()
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=5.0)
@@ -172,7 +178,7 @@ def test_topics_parameter_records_only_listed(tmp_path: Path, ros_node) -> None:
         for i in range(5):
             keep.publish(String(data=str(i)))
             drop.publish(String(data=str(i)))
-        time.sleep(0.5)
+        _acked(keep)
         proc.send_signal(signal.SIGTERM)
         out, _ = proc.communicate(timeout=5.0)
     finally:
@@ -200,15 +206,15 @@ def test_log_time_from_the_clock_topic(tmp_path: Path, ros_node, record_clock: b
     try:
         assert _spin_until(executor, lambda: data.get_subscription_count() > 0
                            and clock.get_subscription_count() > 0, 20.0)
-        time.sleep(1.0)  # the recorder's readers match a moment later: a loaded CI machine
         for k in range(1, 6):
             msg = Clock()
             msg.clock.sec, msg.clock.nanosec = divmod(k * 200_000_000 + 7, 1_000_000_000)
             clock.publish(msg)
-            time.sleep(0.05)  # the two topics are separate readers: keep their order
+            _acked(clock)  # in the recorder's reader before the data that follows it
+            time.sleep(0.05)  # the two topics are separate readers: let its callback run first
             data.publish(String(data=str(k)))
+            _acked(data)
             time.sleep(0.05)
-        time.sleep(0.3)
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=5.0)
     finally:

@@ -16,6 +16,8 @@ from bvr_nodes.training import improve_tactics as it
 from bvr_nodes.training import rollout_teacher as rt
 from bvr_nodes.training.dataset import read_rows
 
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
+
 LAUNCH = it.teacher_key({"S_A": "Z", "S_H": "Z", "S_V": "Z", "S_D": "S", "W": "N", "S": "Y",
                          "G": "N", "F": "Y", "L": "Y"}, False)
 

@@ -12,6 +12,8 @@ from bvr_nodes.training.env import EnvConfig, HeadingEnv
 from bvr_nodes.training.ppo import Args, train
 from bvr_nodes.training.vector import WorkerVectorEnv, join_infos
 
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
+
 # Short polls and episodes, so that 300 steps see PHP hits, misses, truncations and resets.
 CONFIG = EnvConfig(poll_steps=40, max_steps=120, heading_shaping=300.0)
 

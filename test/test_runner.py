@@ -28,6 +28,8 @@ from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.core.weapons.engagement import ScriptedPilot
 from bvr_nodes.nodes import share_path
 
+pytestmark = pytest.mark.unit
+
 
 def _scenario(max_time_s: float, seed: int = 0) -> Scenario:
     base = load_scenario(share_path("config", "scenario_default.yaml"))

@@ -18,6 +18,8 @@ from bvr_nodes.core.simulation.world import World
 from bvr_nodes.core.weapons.engagement import hold_command
 from bvr_nodes.core.weapons.missile import kill_probability, survival_draw
 
+pytestmark = pytest.mark.unit
+
 SPEED_MPS = 280.0
 
 

@@ -14,6 +14,8 @@ from bvr_nodes.core.sensing.sensors import SensorReport, line_of_sight_body, rad
 from bvr_nodes.core.simulation.world import World
 from bvr_nodes.core.weapons.engagement import hold_command
 
+pytestmark = pytest.mark.unit
+
 ALT_M = 10000.0
 TARGET_FIELDS = [f for f in SensorReport.field_names() if f.startswith("target_")]
 

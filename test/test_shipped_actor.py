@@ -17,6 +17,8 @@ from bvr_nodes.core.flight.policy import ActorController, load_actor
 from bvr_nodes.models import default_actor_path
 from bvr_nodes.training.evaluate import evaluate, make_cases
 
+pytestmark = pytest.mark.unit
+
 MIN_SUCCESS = 0.7
 
 

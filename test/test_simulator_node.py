@@ -26,6 +26,8 @@ from visualization_msgs.msg import MarkerArray
 from bvr_nodes.core.sensing.sensors import SensorReport
 from bvr_nodes.nodes import convert, qos, share_path
 
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
 NAMES = ("red", "blue")
 NEUTRAL = [0.0, 0.0, 0.0, 0.6]
 STEPS = 10  # 2 s of sim time

@@ -17,6 +17,8 @@ from bvr_nodes.core.sensing.situation import (
     paper_wrap_deg,
 )
 
+pytestmark = pytest.mark.unit
+
 D = math.radians
 
 

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 import rclpy
 import yaml
+from conftest import allocate_domain
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -36,9 +37,10 @@ from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.nodes import convert, share_path
 from bvr_nodes.nodes.qos import CHAIN_QOS, CONTROL_QOS, STATE_QOS
 
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
 BIN = Path(sys.executable).parent
-#: Own domain per test process (the recorder test uses 60..89).
-DOMAIN_ID = 30 + os.getpid() % 30
+DOMAIN_ID = allocate_domain()
 SIM_TIME_S = 8.0  # 40 steps, 41 states
 STEP = convert.STEP_NS
 NEUTRAL_AXES = [0.0, 0.0, 0.0, 0.7]  # aileron, elevator, rudder, throttle

@@ -20,6 +20,8 @@ from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.models import model_path
 from bvr_nodes.nodes import share_path
 
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
+
 NINE_PARENT_NETWORK = Path(__file__).parent / "data" / "nine_parent_network" / "network.bif"
 
 

@@ -15,6 +15,8 @@ from bvr_nodes.core.tactics.bayes import TacticSelector
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, Maneuver, ManeuverConfig, setpoint
 from bvr_nodes.core.tactics.tactics import DecisionGate, Tactician
 
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
+
 STEP = 200_000_000  # ns per agent step
 
 

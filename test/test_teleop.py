@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import allocate_domain
 
 from bvr_nodes.core.flight.aircraft import AircraftState, Command
 from bvr_nodes.core.flight.teleop import (
@@ -20,7 +21,9 @@ from bvr_nodes.core.flight.teleop import (
 )
 from bvr_nodes.core.sensing.sensors import SensorReport
 
-DOMAIN_ID = str(60 + (os.getpid() + 7) % 30)
+pytestmark = pytest.mark.graph
+
+DOMAIN_ID = str(allocate_domain())
 
 
 # --- pure key mapping ------------------------------------------------------------------------

@@ -26,6 +26,8 @@ from pathlib import Path
 import pytest
 from live_graph import ClockPilot, node_command, scenario_file, start
 
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
 ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 TITLE = re.compile(r"^blue   t = +([0-9.]+) s", re.MULTILINE)
 FIELDS = ("HDG ", "ALT ", "TAS ", "MACH ", "G ", "missiles left", "RADAR", "MWS", "DLINK",

@@ -22,6 +22,8 @@ from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.nodes import share_path
 from bvr_nodes.orchestrator import round_scenario
 
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
+
 SEATS = ["bayes", "disciplined"]
 ROUNDS, SEED, MAX_TIME_S = 2, 7, 40.0
 SCENARIO = str(share_path("config", "scenario_default.yaml"))

@@ -4,10 +4,13 @@ import csv
 import math
 
 import numpy as np
+import pytest
 
 from bvr_nodes.core.flight.policy import load_actor
 from bvr_nodes.training.ppo import Args, train
 from bvr_nodes.training.train_actor import parse_args
+
+pytestmark = pytest.mark.unit
 
 
 def _rows(run_dir):

@@ -9,6 +9,8 @@ from gymnasium.utils.env_checker import check_env
 from bvr_nodes.core.flight.observation import OBS_NAMES
 from bvr_nodes.training.env import VARIANTS, EnvConfig, HeadingEnv, step_reward
 
+pytestmark = pytest.mark.unit
+
 
 def test_check_env_passes():
     check_env(HeadingEnv(), skip_render_check=True)
@@ -45,7 +47,7 @@ def test_php_poll_ends_episode_when_heading_missed():
     h0 = env.state.heading_rad
     env.set_target(h0 + math.pi, env.state.altitude_m, env.state.airspeed_mps)
     hold = np.array([0, 0, 0, 0.0], np.float32)
-    for k in range(10):
+    for _ in range(10):
         _obs, _r, term, trunc, info = env.step(hold)
     assert term and info.get("php_miss") and not trunc
 
@@ -64,7 +66,7 @@ def test_no_php_never_polls_and_truncates_at_max_steps():
     env = HeadingEnv(EnvConfig(php=False, max_steps=30, poll_steps=5))
     env.reset(seed=0)
     env.set_target(env.state.heading_rad + math.pi, env.state.altitude_m, env.state.airspeed_mps)
-    for k in range(30):
+    for _ in range(30):
         _, _, term, trunc, _info = env.step(np.zeros(4, np.float32))
         assert not term
     assert trunc

@@ -18,6 +18,8 @@ from bvr_nodes.core.flight.aircraft import AGENT_DT_S, FRAMES_PER_STEP, SIM_RATE
 from bvr_nodes.core.simulation.world import World, limit_violation
 from bvr_nodes.nodes import share_path
 
+pytestmark = pytest.mark.unit
+
 LEVEL = Command(throttle=0.6)
 
 

@@ -18,9 +18,9 @@ from pathlib import Path
 
 from bvr_nodes.orchestrator.graph import EngageError
 
-#: ``ROS_DOMAIN_ID`` values the orchestrator probes (the tests use lower ranges; Fast DDS's
-#: default port mapping allows up to 232).
-DOMAIN_RANGE = (170, 230)
+#: ``ROS_DOMAIN_ID`` values the orchestrator probes: the top of ROS 2's documented safe range
+#: for Linux (0..101), reserved for it; the tests allocate 1..79 (``test/conftest.py``).
+DOMAIN_RANGE = (80, 101)
 
 
 # --------------------------------------------------------------------------- domain

@@ -217,11 +217,9 @@ def test_a_missing_command_times_out_is_counted_and_never_hangs(tmp_path, start_
 def test_seed_round_id_and_the_outcome_line(tmp_path, start_node, pilot) -> None:
     """The launch file's ``seed:=`` reaches the engagement; every event names its round; the
     last line names the result (issue 28: it said only ``max_time: 10 steps``)."""
-    path = _scenario(tmp_path, mode="realtime", realtime_factor=10.0, seed=1)
-    sim = start_node("simulator_node", "-p", f"scenario:={path}", "-p", "seed:=7",
-                     "-p", "round_id:=r0und", *NO_CHAIN)
-    assert sim.wait(60.0) == 0, sim.stderr()
-    assert pilot.spin_until(lambda: pilot.end() is not None, 20.0), sim.stderr()[-2000:]
+    sim = start_node("simulator_node", "-p", f"scenario:={_scenario(tmp_path, seed=1)}",
+                     "-p", "seed:=7", "-p", "round_id:=r0und", *NO_CHAIN)
+    _fly(pilot, sim)
     start = pilot.events[0]
     assert start["kind"] == "start" and start["seed"] == 7
     assert all(e["round"] == "r0und" for e in pilot.events)

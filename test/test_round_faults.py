@@ -122,6 +122,22 @@ def test_another_rounds_simulator_on_a_forced_domain_ends_the_round(
     assert len(s["round_id"]) == 8
 
 
+def test_a_node_of_another_graph_with_this_rounds_name_ends_the_round(
+        ros_domain: int, start_node, tmp_path: Path) -> None:
+    """A second ``/red/actor_node`` on the domain (another round's, or one started by hand)
+    would fly red too: the graph lists the name twice, and the round ends naming it."""
+    start_node("actor_node", "-p", "model_path:=pid", ns="/red")
+    out = tmp_path / "run"
+    proc = _start(out, "--no-record", "--blue", "scripted", "--max-time", "60",
+                  "--domain-id", str(ros_domain), "--force-domain")
+    rc = _finish(proc, STARTUP_S)
+    stderr = _stderr(out)
+    assert rc == 1, stderr[-3000:]
+    assert f"/red/actor_node appears twice on ROS_DOMAIN_ID {ros_domain}" in stderr, \
+        stderr[-3000:]
+    assert json.loads((out / "summary.json").read_text())["end_reason"] == "foreign_round"
+
+
 def test_a_node_that_stops_answering_is_flagged_then_ends_the_round(tmp_path: Path) -> None:
     """Issue 28: after ``kill -STOP`` of blue's actor the round crawled (2 s a step, ~54 min)
     and only the simulator's log said so."""

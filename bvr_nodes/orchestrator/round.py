@@ -215,15 +215,15 @@ class Round:
                               + (f"\nlog {c.log_path}:\n{tail}" if tail else ""))
 
     def _wait(self, done: Callable[[], bool], timeout_s: float, what: str,
-              spin: Callable[[float], None], every_s: Callable[[], None] | None = None) -> None:
-        """Spin until ``done()``; raises on a signal, a dead node, a fault an event revealed,
-        or ``timeout_s``. ``every_s``: a check run about once a wall second."""
+              spin: Callable[[float], None]) -> None:
+        """Spin until ``done()``; raises on a signal, a dead node, a fault an event or the
+        graph revealed (:meth:`_check_graph`, about once a wall second), or ``timeout_s``."""
         deadline = time.monotonic() + timeout_s
         next_check = time.monotonic() + 1.0
         while not done():
-            if every_s is not None and time.monotonic() >= next_check:
+            if time.monotonic() >= next_check:
                 next_check = time.monotonic() + 1.0
-                every_s()
+                self._check_graph()
             if self.stop_flag():
                 raise Interrupted("interrupted")
             self._check_children()
@@ -321,7 +321,7 @@ class Round:
             if self.opts.live:
                 for line in live_help(self.opts.pace):
                     self.log(line)
-            self._wait(self._ended, math.inf, "the end", ros.spin, self._check_graph)
+            self._wait(self._ended, math.inf, "the end", ros.spin)
         except (EngageError, Interrupted, OSError) as exc:
             if isinstance(exc, OSError):  # a node's log could not be created (a full disk)
                 exc = EngageError(f"cannot write {os_error_text(exc)}"
@@ -409,8 +409,8 @@ class Round:
             self.stalled[name] = s
 
     def _check_graph(self) -> None:
-        """About once a second while the round runs: a node of this round's name that is
-        not this round's (the graph lists the name twice) means another round's graph."""
+        """About once a second from start-up on: a node of this round's name that is not
+        this round's (the graph lists the name twice) means another round's graph."""
         twice = self.ros.duplicated_nodes([c.spec for c in self.children])
         if twice and self.fault is None:
             self.fault = ForeignRound(

@@ -182,7 +182,9 @@ def test_kill_9_of_the_recorder_leaves_a_bag_any_reader_opens(tmp_path: Path) ->
     from bvr_nodes import bag_repair
 
     out = tmp_path / "run"
-    proc = _start(out, "--blue", "scripted", "--max-time", "600")
+    # Two PID seats that never fire, paced: the round is surely still running at the kill.
+    proc = _start(out, "--red", "scripted", "--blue", "scripted", "--max-time", "600",
+                  "--pace", "20")
     _running(proc, out)
     time.sleep(2.0)  # a few checkpoints in the bag
     os.kill(_pid(out, "/recorder_node"), signal.SIGKILL)

@@ -23,7 +23,7 @@ from bvr_nodes.core.tactics.bayes import TacticSelector
 from bvr_nodes.nodes import share_path
 from bvr_nodes.training import dataset, train_tactics
 
-pytestmark = pytest.mark.unit
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
 N_ENGAGEMENTS = 4
 

@@ -24,7 +24,7 @@ from bvr_nodes.models import default_actor_path
 from bvr_nodes.nodes import convert, qos
 from bvr_nodes.training import evaluate
 
-pytestmark = pytest.mark.graph
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 ALT_M = 20000 * frames.FT_TO_M
 WAYPOINTS = [(0.0, 2000.0 * k) for k in (1, 2, 3, 4)]

@@ -13,7 +13,7 @@ import pytest
 from conftest import allocate_domain
 from engage_runs import engage_args
 
-pytestmark = pytest.mark.graph
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "external_tactics_node.py"
 DOMAIN = allocate_domain()

@@ -28,7 +28,7 @@ from sensor_msgs.msg import JointState
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 from bvr_nodes.nodes import convert, qos, share_path
 
-pytestmark = pytest.mark.graph
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")
 

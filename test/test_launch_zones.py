@@ -19,7 +19,7 @@ from bvr_nodes.core.weapons.launch_zones import (
     zones_from_dict,
 )
 
-pytestmark = pytest.mark.unit
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
 
 def linear_table() -> LaunchZones:

@@ -17,7 +17,7 @@ from bvr_nodes.core.flight.policy import load_actor
 from bvr_nodes.training.recipe import learning_settings, load_recipe
 from bvr_nodes.training.train_actor import main, parse_args
 
-pytestmark = pytest.mark.unit
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TINY = """\

@@ -20,7 +20,7 @@ from pyacmi.acmi import Acmi
 from bvr_nodes.analysis import report
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 
-pytestmark = pytest.mark.graph
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 FIGURES = ("tracks.png", "flight_red.png", "flight_blue.png", "tactics_red.png",

@@ -24,6 +24,7 @@ import csv
 import os
 import resource
 import tempfile
+import threading
 import time
 
 import numpy as np
@@ -36,35 +37,88 @@ PHASE1 = {"variant": "php_row", "total_timesteps": 2_000_000, "minibatch_size": 
           "checkpoint_every": 10}
 
 
-def env_steps_per_s(steps: int) -> float:
+def env_steps_per_s(steps: int) -> tuple[float, float]:
+    """(steps/s, CPU µs per step) of one env in this process."""
     env = HeadingEnv(env_config(Args(**PHASE1)))
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     actions = rng.uniform(-0.2, 0.2, (steps, 4)).astype(np.float32)
+    cpu = time.process_time()
     t = time.perf_counter()
     for a in actions:
         _, _, term, trunc, _ = env.step(a)
         if term or trunc:
             env.reset()
-    return steps / (time.perf_counter() - t)
+    return steps / (time.perf_counter() - t), 1e6 * (time.process_time() - cpu) / steps
 
 
-def training_steps_per_s(steps: int, out_dir: str, name: str, **settings) -> tuple[float, float]:
-    """(env steps/s of the loop, CPU seconds of this process and its children per wall second)."""
-    cpu0 = _cpu_s()
+def training_steps_per_s(steps: int, out_dir: str, name: str,
+                         **settings) -> tuple[float, float, float]:
+    """(env steps/s of the loop, cores busy: CPU seconds of this process and its workers per
+    wall second, CPU µs per env step)."""
+    sampler = _DescendantCpu()
+    own0 = _own_cpu_s()
     t = time.perf_counter()
-    run_dir = train(Args(**PHASE1, stop_at_step=steps, out_dir=out_dir, run_name=name,
-                         **settings))
+    sampler.start()
+    try:
+        run_dir = train(Args(**PHASE1, stop_at_step=steps, out_dir=out_dir, run_name=name,
+                             **settings))
+    finally:
+        sampler.stop()
     wall = time.perf_counter() - t
     with open(os.path.join(run_dir, "progress.csv"), encoding="utf-8") as fh:
         last = list(csv.DictReader(fh))[-1]
-    return int(last["global_step"]) / float(last["wall_s"]), (_cpu_s() - cpu0) / wall
+    cpu = _own_cpu_s() - own0 + sampler.cpu_s()
+    return int(last["global_step"]) / float(last["wall_s"]), cpu / wall, 1e6 * cpu / steps
 
 
-def _cpu_s() -> float:
+def _own_cpu_s() -> float:
     own = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)  # workers, once they have exited
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+    return own.ru_utime + own.ru_stime
+
+
+class _DescendantCpu(threading.Thread):
+    """CPU seconds of this process's descendants (worker processes are the forkserver's
+    children, so ``RUSAGE_CHILDREN`` never sees them): /proc sampled every 0.2 s, each
+    process's last reading kept."""
+
+    def __init__(self) -> None:
+        super().__init__(daemon=True)
+        self._seen: dict[int, float] = {}
+        self._halt = threading.Event()
+        self._tick = os.sysconf("SC_CLK_TCK")
+
+    def run(self) -> None:
+        while not self._halt.wait(0.2):
+            self._sample()
+
+    def stop(self) -> None:
+        self._sample()
+        self._halt.set()
+        self.join()
+
+    def cpu_s(self) -> float:
+        return sum(self._seen.values())
+
+    def _sample(self) -> None:
+        parent, cpu = {}, {}
+        for entry in os.listdir("/proc"):
+            if not entry.isdigit():
+                continue
+            try:
+                with open(f"/proc/{entry}/stat", encoding="utf-8") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue  # exited meanwhile
+            parent[int(entry)] = int(fields[1])
+            cpu[int(entry)] = (int(fields[11]) + int(fields[12])) / self._tick
+        me = os.getpid()
+        for pid, seconds in cpu.items():
+            p = parent.get(pid)
+            while p and p != me:
+                p = parent.get(p)
+            if p == me:
+                self._seen[pid] = seconds
 
 
 def main() -> None:
@@ -74,22 +128,27 @@ def main() -> None:
     p.add_argument("--num-envs", type=int, default=10, help="envs of the new settings")
     p.add_argument("--workers", type=int, default=2, help="rollout workers of the new settings")
     p.add_argument("--ray", action="store_true", help="new settings' workers as Ray actors")
+    p.add_argument("--rollout-groups", type=int, default=0,
+                   help="new settings' --rollout-groups (0: 2 where they fit; 1: lockstep)")
     p.add_argument("--skip-old", action="store_true", help="do not rerun the old settings")
     a = p.parse_args()
-    env = env_steps_per_s(a.env_steps)
-    new = {"num_envs": a.num_envs, "vector": "workers", "workers": a.workers, "ray": a.ray}
+    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    env, env_us = env_steps_per_s(a.env_steps)
+    new = {"num_envs": a.num_envs, "vector": "workers", "workers": a.workers, "ray": a.ray,
+           "rollout_groups": a.rollout_groups}
     with tempfile.TemporaryDirectory() as out:
-        old_sps, old_cpu = (float("nan"),) * 2 if a.skip_old else training_steps_per_s(
-            a.steps, out, "old", num_envs=2, vector="sync")
-        new_sps, new_cpu = training_steps_per_s(a.steps, out, "new", **new)
-    label = (f"--vector workers --workers {a.workers} --num-envs {a.num_envs}"
-             + (" --ray" if a.ray else ""))
-    print(f"env alone, one core:           {env:7.0f} steps/s")
-    print(f"training, old settings:        {old_sps:7.0f} steps/s  ratio to env {old_sps / env:.2f}"
-          f"  (--vector sync --num-envs 2; {old_cpu:.2f} cores busy)")
-    print(f"training, new settings:        {new_sps:7.0f} steps/s  ratio to env {new_sps / env:.2f}"
-          f"  ({label}; {new_cpu:.2f} cores busy)")
-    print(f"new / old: {new_sps / old_sps:.2f}   target: new >= 3000 steps/s on 2 cores")
+        old = (float("nan"),) * 3 if a.skip_old else training_steps_per_s(
+            a.steps, out, "old", num_envs=2, vector="sync")  # the old loop, bit for bit
+        new_sps, new_busy, new_us = training_steps_per_s(a.steps, out, "new", **new)
+    label = (f"--vector workers --workers {a.workers} --num-envs {a.num_envs} "
+             f"--rollout-groups {Args(**PHASE1, **new).groups()}" + (" --ray" if a.ray else ""))
+    print(f"env alone, one core:      {env:7.0f} steps/s               CPU {env_us:4.0f} µs/step")
+    print(f"training, old settings:   {old[0]:7.0f} steps/s  ratio {old[0] / env:.2f}  "
+          f"CPU {old[2]:4.0f} µs/step, {old[1]:.2f} cores busy  (--vector sync --num-envs 2)")
+    print(f"training, new settings:   {new_sps:7.0f} steps/s  ratio {new_sps / env:.2f}  "
+          f"CPU {new_us:4.0f} µs/step, {new_busy:.2f} cores busy  ({label})")
+    print(f"new / old: {new_sps / old[0]:.2f}; target: new >= 3000 steps/s on 2 cores, a ratio "
+          f"to env of {3000 / 4700:.2f} at the idle machine's 4,700 env steps/s")
 
 
 if __name__ == "__main__":

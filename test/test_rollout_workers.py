@@ -1,5 +1,6 @@
 """Rollout workers (training.vector): several real JSBSim envs per worker process or Ray actor
-step exactly as one SyncVectorEnv over all of them, and a PPO run on them learns the same."""
+step exactly as one SyncVectorEnv over all of them, and a PPO run on them learns the same: in
+lockstep as the in-process trainer, stepped in groups as the same groups stepped in process."""
 
 import csv
 import functools
@@ -64,6 +65,35 @@ def test_local_workers_step_as_one_sync_vector_env():
     _same_as_sync(WorkerVectorEnv(_fns(5), workers=2))  # uneven: 3 + 2
 
 
+def test_grouped_workers_step_as_one_sync_vector_env():
+    _same_as_sync(WorkerVectorEnv(_fns(6), workers=2, groups=2))  # 2 groups of 2 + 1 envs
+
+
+def test_groups_step_apart():
+    """One group's step in flight while the other is sent: each group gets its own results."""
+    envs = WorkerVectorEnv(_fns(4), workers=2, groups=2)
+    reference = WorkerVectorEnv(_fns(4), workers=2, groups=2, backend="inline")
+    try:
+        for e in (envs, reference):
+            e.reset(seed=5)
+        rng = np.random.default_rng(0)
+        for _ in range(50):
+            a0, a1 = rng.uniform(-0.3, 0.3, (2, 2, 4)).astype(np.float32)
+            envs.step_async(0, a0)
+            envs.step_async(1, a1)
+            got0, got1 = envs.step_wait(0), envs.step_wait(1)
+            reference.step_async(0, a0)
+            want0 = reference.step_wait(0)
+            reference.step_async(1, a1)
+            want1 = reference.step_wait(1)
+            for got, want in ((got0, want0), (got1, want1)):
+                for x, y in zip(got[:4], want[:4]):
+                    np.testing.assert_array_equal(x, y)
+    finally:
+        envs.close()
+        reference.close()
+
+
 def test_join_infos_fills_what_a_worker_lacks():
     a = {"crash": np.array(["floor", None], dtype=object), "_crash": np.array([True, False])}
     b = {"php_hit": np.array([True]), "_php_hit": np.array([True])}
@@ -95,9 +125,14 @@ def _short_run(tmp_path, name, **kw):
 
 def test_ppo_on_workers_learns_as_in_process(tmp_path):
     sync = _short_run(tmp_path, "sync", vector="sync")
-    workers = _short_run(tmp_path, "workers", vector="workers", workers=2)
+    lockstep = _short_run(tmp_path, "lockstep", vector="workers", workers=2, rollout_groups=1)
     assert len(sync) == 3
-    assert workers == sync
+    assert lockstep == sync
+    # In two groups the policy samples each group's actions apart: other draws, so compare
+    # with the same groups stepped in this process.
+    grouped = _short_run(tmp_path, "grouped", vector="workers", workers=2)
+    assert grouped == _short_run(tmp_path, "inline", vector="inline", workers=2)
+    assert grouped != sync
 
 
 def test_ppo_on_ray_actors_learns_as_in_process(tmp_path):
@@ -105,12 +140,10 @@ def test_ppo_on_ray_actors_learns_as_in_process(tmp_path):
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         on_ray = _short_run(tmp_path, "ray", vector="workers", workers=2, ray=True)
-        envs = WorkerVectorEnv(_fns(4), workers=2, backend="ray")
-        _same_as_sync(envs)
+        _same_as_sync(WorkerVectorEnv(_fns(4), workers=2, backend="ray", groups=2))
     finally:
         ray.shutdown()
-    sync = _short_run(tmp_path, "sync", vector="sync")
-    assert on_ray == sync
+    assert on_ray == _short_run(tmp_path, "inline", vector="inline", workers=2)
 
 
 def test_ray_flags_are_checked():
@@ -118,3 +151,6 @@ def test_ray_flags_are_checked():
         Args(ray=True, vector="sync")
     with pytest.raises(ValueError, match="--workers must lie"):
         Args(num_envs=2, workers=3)
+    with pytest.raises(ValueError, match="--rollout-groups 2"):
+        Args(num_envs=10, workers=6, rollout_groups=2)
+    assert Args(num_envs=2, workers=2).groups() == 1 and Args(num_envs=20).groups() == 2

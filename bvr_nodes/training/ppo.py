@@ -11,6 +11,7 @@ deployable ``state_dict`` and its metadata).
 
 from __future__ import annotations
 
+import collections
 import csv
 import dataclasses
 import functools
@@ -19,6 +20,7 @@ import os
 import random
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -30,7 +32,7 @@ from tqdm import tqdm
 
 from bvr_nodes.core.flight.policy import ActorCritic, actor_dh_scale_m, load_actor, save_actor
 from bvr_nodes.training.env import VARIANTS, EnvConfig, HeadingEnv
-from bvr_nodes.training.vector import WorkerVectorEnv, init_ray
+from bvr_nodes.training.vector import WorkerVectorEnv, init_ray, join_steps
 
 
 @dataclass
@@ -47,9 +49,14 @@ class Args:
     num_envs / workers of them and the policy runs once per step on all of them"""
     vector: str = "workers"
     """workers: --workers processes (or Ray actors), several envs each (training.vector);
+    inline: the same envs, groups and order in this process (learns bit for bit as workers);
     async: gymnasium's AsyncVectorEnv, one subprocess per env; sync: all envs in this process"""
     workers: int = 2
     """rollout workers of --vector workers (at most --num-envs); one per core is the fastest"""
+    rollout_groups: int = 0
+    """--vector workers / inline: the envs step in this many groups, the policy running on one
+    group while the workers step another (1: all at once); 0: 2 where every worker then holds
+    an env of each group, else 1"""
     ray: bool = False
     """run the rollout workers as Ray actors (one CPU each) instead of local processes; the
     learner stays this process (needs requirements-ray.txt)"""
@@ -128,11 +135,17 @@ class Args:
             raise ValueError(f"--variant must be one of {sorted(VARIANTS)}, got {self.variant!r}")
         if self.buffer_size % self.num_envs:
             raise ValueError("--buffer-size must be a multiple of --num-envs")
-        if self.vector not in ("workers", "async", "sync"):
-            raise ValueError(f"--vector must be workers, async or sync, got {self.vector!r}")
-        if self.vector == "workers" and not 1 <= self.workers <= self.num_envs:
-            raise ValueError(f"--workers must lie in [1, --num-envs={self.num_envs}], "
-                             f"got {self.workers}")
+        if self.vector not in ("workers", "inline", "async", "sync"):
+            raise ValueError(f"--vector must be workers, inline, async or sync, got "
+                             f"{self.vector!r}")
+        if self.vector in ("workers", "inline"):
+            if not 1 <= self.workers <= self.num_envs:
+                raise ValueError(f"--workers must lie in [1, --num-envs={self.num_envs}], "
+                                 f"got {self.workers}")
+            g = self.groups()
+            if self.num_envs % g or self.num_envs // g < self.workers:
+                raise ValueError(f"--rollout-groups {g}: --num-envs {self.num_envs} must split "
+                                 f"into {g} equal groups of at least --workers {self.workers}")
         if (self.ray or self.ray_address) and self.vector != "workers":
             raise ValueError("--ray runs --vector workers, not --vector " + self.vector)
         if self.ray_address and not self.ray:
@@ -161,6 +174,12 @@ class Args:
         if len(parts) != 2:
             raise ValueError("expected two fractions 'low,high'")
         return (parts[0], parts[1])
+
+    def groups(self) -> int:
+        """Env groups of ``--rollout-groups`` (its 0 resolved)."""
+        if self.rollout_groups:
+            return self.rollout_groups
+        return 2 if self.num_envs % 2 == 0 and self.num_envs // 2 >= self.workers else 1
 
     @property
     def num_steps(self) -> int:
@@ -193,16 +212,69 @@ def make_envs(args: Args) -> gym.vector.VectorEnv:
     # A partial of the class pickles by name, so it travels to worker processes and Ray actors.
     fns = [functools.partial(HeadingEnv, env_config(args)) for _ in range(args.num_envs)]
     mode = gym.vector.AutoresetMode.SAME_STEP
-    if args.vector == "workers":
-        envs = WorkerVectorEnv(fns, args.workers, "ray" if args.ray else "local")
+    if args.vector in ("workers", "inline"):
+        backend = "inline" if args.vector == "inline" else "ray" if args.ray else "local"
+        source = WorkerVectorEnv(fns, args.workers, backend, args.groups())
     elif args.vector == "async":
-        envs = gym.vector.AsyncVectorEnv(fns, autoreset_mode=mode, context="forkserver")
+        source = gym.vector.AsyncVectorEnv(fns, autoreset_mode=mode, context="forkserver")
     else:
-        envs = gym.vector.SyncVectorEnv(fns, autoreset_mode=mode)
-    envs = RecordEpisodeStatistics(envs)
+        source = gym.vector.SyncVectorEnv(fns, autoreset_mode=mode)
+    envs = RecordEpisodeStatistics(SteppedVectorEnv(source))
     if args.normalize_reward:
         envs = NormalizeReward(envs, gamma=args.gamma)
     return envs
+
+
+class SteppedVectorEnv(gym.vector.VectorEnv):
+    """The envs as the wrappers see them: ``step`` returns the step ``feed`` handed in.
+
+    The trainer steps ``source`` group by group (``step_async`` / ``step_wait``, one group for a
+    gymnasium vector env) and feeds each whole step back through the wrappers, which thus see
+    every env's step of one time at once, as if ``source`` had been stepped in one call.
+    """
+
+    def __init__(self, source: gym.vector.VectorEnv) -> None:
+        self.source = source
+        self.num_envs = source.num_envs
+        self.single_observation_space = source.single_observation_space
+        self.single_action_space = source.single_action_space
+        self.observation_space = source.observation_space
+        self.action_space = source.action_space
+        self.metadata = {"autoreset_mode": gym.vector.AutoresetMode.SAME_STEP}
+        #: each group's envs; ``source`` steps them apart when it can (training.vector)
+        self.group_slices = getattr(source, "group_slices", [slice(0, source.num_envs)])
+        self._fed: tuple | None = None
+        self._actions = None
+        self.closed = False
+
+    def step_async(self, group: int, actions: np.ndarray) -> None:
+        if hasattr(self.source, "group_slices"):
+            self.source.step_async(group, actions)
+        else:
+            self._actions = actions
+
+    def step_wait(self, group: int) -> tuple:
+        if hasattr(self.source, "group_slices"):
+            return self.source.step_wait(group)
+        return self.source.step(self._actions)
+
+    def feed(self, result: tuple) -> None:
+        self._fed = result
+
+    def step(self, actions):
+        if self._fed is None:
+            raise RuntimeError("SteppedVectorEnv.step before feed: step the source first")
+        result, self._fed = self._fed, None
+        return result
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        return self.source.reset(seed=seed, options=options)
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        return self.source.call(name, *args, **kwargs)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self.source.close()
 
 
 def _final_info_counts(info: dict) -> dict[str, int]:
@@ -289,6 +361,7 @@ def _run(args: Args, envs: gym.vector.VectorEnv, run_dir: str) -> None:
         csv_w.writeheader()
     writer = SummaryWriter(os.path.join(run_dir, "tb"))
 
+    raw = envs.unwrapped
     next_obs, _ = envs.reset(seed=args.seed + 1000 * start_update)
     next_obs = torch.as_tensor(next_obs, dtype=torch.float32)
     next_done = torch.zeros(e)
@@ -304,16 +377,31 @@ def _run(args: Args, envs: gym.vector.VectorEnv, run_dir: str) -> None:
         ep_returns, ep_lengths = [], []
         counts = {"php_hit": 0, "php_miss": 0, "crash": 0}
 
-        for step in range(n):
-            global_step += e
-            obs_buf[step] = next_obs
-            done_buf[step] = next_done
-            with torch.no_grad():
-                action, logp, _, value = agent.action_and_value(next_obs)
-            val_buf[step] = value
-            act_buf[step] = action
-            logp_buf[step] = logp
-            obs, reward, term, trunc, info = envs.step(action.numpy())
+        parts: list = []  # the groups' results of the step being received
+        for kind, group, step in rollout_schedule(n, len(raw.group_slices)):
+            sl = raw.group_slices[group]
+            if kind == "send":
+                global_step += e // len(raw.group_slices)
+                obs_buf[step, sl] = next_obs[sl]
+                done_buf[step, sl] = next_done[sl]
+                with torch.no_grad():
+                    action, logp, _, value = agent.action_and_value(next_obs[sl])
+                val_buf[step, sl] = value
+                act_buf[step, sl] = action
+                logp_buf[step, sl] = logp
+                raw.step_async(group, action.numpy())
+                continue
+            part = raw.step_wait(group)
+            next_obs[sl] = torch.as_tensor(part[0], dtype=torch.float32)
+            next_done[sl] = torch.as_tensor(np.logical_or(part[2], part[3]), dtype=torch.float32)
+            parts.append(part)
+            if len(parts) < len(raw.group_slices):
+                continue
+            # The whole step through the wrappers as one batch: the statistics and the reward
+            # normaliser see it as if all envs had stepped at once.
+            raw.feed(join_steps(parts) if len(parts) > 1 else parts[0])
+            parts.clear()
+            obs, reward, term, trunc, info = envs.step(None)
             reward = torch.as_tensor(reward, dtype=torch.float32)
             # Truncated episodes are cut, not ended: bootstrap from the final observation.
             if np.any(trunc):
@@ -323,8 +411,6 @@ def _run(args: Args, envs: gym.vector.VectorEnv, run_dir: str) -> None:
                     v_final = agent.value(torch.as_tensor(final_obs))
                 reward = reward + args.gamma * v_final * torch.as_tensor(trunc, dtype=torch.float32)
             rew_buf[step] = reward
-            next_obs = torch.as_tensor(obs, dtype=torch.float32)
-            next_done = torch.as_tensor(np.logical_or(term, trunc), dtype=torch.float32)
             for k, v in _final_info_counts(info).items():
                 counts[k] += v
             if "episode" in info:
@@ -410,6 +496,24 @@ def _run(args: Args, envs: gym.vector.VectorEnv, run_dir: str) -> None:
     bar.close()
     csv_fh.close()
     writer.close()
+
+
+def rollout_schedule(num_steps: int, groups: int) -> list[tuple[str, int, int]]:
+    """The order of one rollout's ("send" | "receive", group, step) events.
+
+    A group's actions are sent as soon as its observations are in; with several groups, one
+    group's step is in flight while the policy runs on the next, so the learner and the
+    workers work at the same time. With one group: send, receive, send, ... (lockstep).
+    """
+    events, in_flight = [], collections.deque()
+    for step in range(num_steps):
+        for group in range(groups):
+            events.append(("send", group, step))
+            in_flight.append((group, step))
+            if len(in_flight) > 1 or groups == 1:
+                events.append(("receive", *in_flight.popleft()))
+    events += [("receive", *x) for x in in_flight]
+    return events
 
 
 def curriculum(args: Args, global_step: int) -> float:

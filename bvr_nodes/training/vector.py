@@ -18,15 +18,24 @@ worker's autoreset, which expects scalar ``terminated``.
 | ``local`` (default) | ``multiprocessing`` forkserver processes (fresh interpreters: no inherited torch threads) | this process; closed with it |
 | ``ray`` | Ray actors, one CPU each, anywhere in the cluster | ``ray.init(address)``: a local Ray of ``W`` CPUs when the address is empty |
 
-Sub-environment ``i`` (counted over all workers) is seeded ``seed + i`` at a seeded reset, as
-in ``SyncVectorEnv``, so ``W`` workers of ``k`` envs step exactly as one ``SyncVectorEnv`` of
-``W·k`` (``test/test_rollout_workers.py``).
+| ``inline`` | :class:`EnvWorker` objects in this process (no parallelism) | this process: the same computation in the same order, to check the others against |
+
+**Groups.** The envs are split into ``groups`` (2 by default) and every worker holds its share
+of each group. :meth:`WorkerVectorEnv.step_async` / :meth:`~WorkerVectorEnv.step_wait` step one
+group, so the trainer runs the policy on one group's observations while the workers step the
+other: neither the learner nor the workers wait for each other, and both cores stay busy
+(``training.ppo``). The envs are numbered group by group: group ``g`` is envs
+``[g·N/G, (g+1)·N/G)``, so :meth:`~WorkerVectorEnv.step`, all groups at once, returns what a
+``SyncVectorEnv`` of the same ``N`` envs returns. Sub-environment ``i`` is seeded ``seed + i``
+at a seeded reset, as in ``SyncVectorEnv``, so the workers step exactly as one ``SyncVectorEnv``
+of all the envs (``test/test_rollout_workers.py``).
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import traceback
+from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -36,35 +45,40 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import batch_space
 
 EnvFactory = Callable[[], gym.Env]
-BACKENDS = ("local", "ray")
+BACKENDS = ("local", "ray", "inline")
 
 
 class EnvWorker:
-    """``k`` environments in one ``SyncVectorEnv``; what a worker process or Ray actor holds."""
+    """A worker's envs, one ``SyncVectorEnv`` per group; what a worker process or Ray actor
+    holds."""
 
-    def __init__(self, env_fns: Sequence[EnvFactory]) -> None:
-        self.envs = SyncVectorEnv(list(env_fns), autoreset_mode=AutoresetMode.SAME_STEP)
+    def __init__(self, env_fns_by_group: Sequence[Sequence[EnvFactory]]) -> None:
+        self.groups = [SyncVectorEnv(list(fns), autoreset_mode=AutoresetMode.SAME_STEP)
+                       for fns in env_fns_by_group]
 
     def spaces(self) -> tuple[gym.Space, gym.Space]:
-        return self.envs.single_observation_space, self.envs.single_action_space
+        return self.groups[0].single_observation_space, self.groups[0].single_action_space
 
-    def reset(self, seed: int | None, options: dict | None) -> tuple[np.ndarray, dict]:
-        return self.envs.reset(seed=seed, options=options)
+    def reset(self, seeds: Sequence[int | None], options: dict | None) -> list:
+        """Reset every group, group ``g`` from ``seeds[g]`` (its first env's seed)."""
+        return [envs.reset(seed=seed, options=options) for envs, seed in zip(self.groups, seeds)]
 
-    def step(self, actions: np.ndarray) -> tuple:
-        return self.envs.step(actions)
+    def step(self, group: int, actions: np.ndarray) -> tuple:
+        return self.groups[group].step(actions)
 
-    def call(self, name: str, args: tuple, kwargs: dict) -> tuple:
-        return self.envs.call(name, *args, **kwargs)
+    def call(self, name: str, args: tuple, kwargs: dict) -> list[tuple]:
+        return [envs.call(name, *args, **kwargs) for envs in self.groups]
 
     def close(self) -> None:
-        self.envs.close()
+        for envs in self.groups:
+            envs.close()
 
 
-def _serve(conn, env_fns: Sequence[EnvFactory]) -> None:
-    """A local worker process: run :class:`EnvWorker` methods by name until ``close``."""
+def _serve(conn, env_fns_by_group: Sequence[Sequence[EnvFactory]]) -> None:
+    """A local worker process: run :class:`EnvWorker` methods by name, in the order they come,
+    until ``close``."""
     try:
-        worker = EnvWorker(env_fns)
+        worker = EnvWorker(env_fns_by_group)
         conn.send(("ok", worker.spaces()))
     except Exception:  # noqa: BLE001 (sent to the learner, which raises it)
         conn.send(("error", traceback.format_exc()))
@@ -80,12 +94,13 @@ def _serve(conn, env_fns: Sequence[EnvFactory]) -> None:
 
 
 class _LocalWorker:
-    """Handle on one worker process: ``submit`` a method call, then collect its ``result``."""
+    """Handle on one worker process: ``submit`` method calls, then collect each ``result`` in
+    the same order."""
 
-    def __init__(self, ctx, env_fns: Sequence[EnvFactory], index: int) -> None:
+    def __init__(self, ctx, env_fns_by_group: Sequence[Sequence[EnvFactory]], index: int) -> None:
         self._conn, child = ctx.Pipe()
         self.index = index
-        self.process = ctx.Process(target=_serve, args=(child, list(env_fns)), daemon=True,
+        self.process = ctx.Process(target=_serve, args=(child, env_fns_by_group), daemon=True,
                                    name=f"rollout-worker-{index}")
         self.process.start()
         child.close()
@@ -111,25 +126,46 @@ class _LocalWorker:
 
 
 class _RayWorker:
-    """Handle on one Ray actor holding an :class:`EnvWorker`."""
+    """Handle on one Ray actor holding an :class:`EnvWorker` (an actor runs one caller's calls
+    in the order they were made)."""
 
-    def __init__(self, actor_class, env_fns: Sequence[EnvFactory], index: int) -> None:
+    def __init__(self, actor_class, env_fns_by_group: Sequence[Sequence[EnvFactory]],
+                 index: int) -> None:
         self.index = index
-        self.actor = actor_class.remote(list(env_fns))
-        self._ref = self.actor.spaces.remote()
+        self.actor = actor_class.remote(env_fns_by_group)
+        self._refs = deque([self.actor.spaces.remote()])
 
     def submit(self, method: str, *args: Any) -> None:
-        self._ref = getattr(self.actor, method).remote(*args)
+        self._refs.append(getattr(self.actor, method).remote(*args))
 
     def result(self) -> Any:
         import ray
 
-        return ray.get(self._ref)
+        return ray.get(self._refs.popleft())
 
     def kill(self) -> None:
         import ray
 
         ray.kill(self.actor)
+
+
+class _InlineWorker:
+    """An :class:`EnvWorker` in this process: a call runs when its result is collected."""
+
+    def __init__(self, env_fns_by_group: Sequence[Sequence[EnvFactory]], index: int) -> None:
+        self.index = index
+        self.worker = EnvWorker(env_fns_by_group)
+        self._calls: deque = deque([("spaces", ())])
+
+    def submit(self, method: str, *args: Any) -> None:
+        self._calls.append((method, args))
+
+    def result(self) -> Any:
+        method, args = self._calls.popleft()
+        return getattr(self.worker, method)(*args)
+
+    def kill(self) -> None:
+        pass
 
 
 def init_ray(address: str, num_cpus: int) -> bool:
@@ -153,32 +189,44 @@ def init_ray(address: str, num_cpus: int) -> bool:
 
 
 class WorkerVectorEnv(gym.vector.VectorEnv):
-    """``len(env_fns)`` environments stepped by ``workers`` workers (module docstring).
+    """``len(env_fns)`` environments stepped by ``workers`` workers in ``groups`` groups
+    (module docstring).
 
-    ``env_fns`` are split over the workers in order, as evenly as they go; each must pickle
-    (a module-level function or a ``functools.partial`` of a class). ``backend='ray'`` needs
-    Ray initialised (:func:`init_ray`).
+    ``env_fns`` are numbered group by group; each group's share is split over the workers in
+    order, as evenly as it goes. Each must pickle (a module-level function or a
+    ``functools.partial`` of a class). ``backend='ray'`` needs Ray initialised
+    (:func:`init_ray`).
     """
 
     def __init__(self, env_fns: Sequence[EnvFactory], workers: int = 2,
-                 backend: str = "local") -> None:
+                 backend: str = "local", groups: int = 1) -> None:
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-        if not 1 <= workers <= len(env_fns):
-            raise ValueError(f"workers must lie in [1, {len(env_fns)}] (one env each at least), "
-                             f"got {workers}")
-        self.num_envs = len(env_fns)
-        chunks = np.array_split(np.arange(self.num_envs), workers)
-        self._slices = [slice(int(c[0]), int(c[-1]) + 1) for c in chunks]
+        n = len(env_fns)
+        if groups < 1 or n % groups:
+            raise ValueError(f"{n} envs do not split into {groups} equal groups")
+        if not 1 <= workers <= n // groups:
+            raise ValueError(f"workers must lie in [1, {n // groups}] (one env of each group "
+                             f"each at least), got {workers}")
+        self.num_envs = n
+        size = n // groups
+        #: group g's envs are [g * size, (g + 1) * size): ``step_wait(g)`` returns them
+        self.group_slices = [slice(g * size, (g + 1) * size) for g in range(groups)]
+        # _shares[w][g]: the slice of group g's envs (numbered within the group) worker w holds
+        self._shares = [[slice(int(c[0]), int(c[-1]) + 1) for _ in range(groups)]
+                        for c in np.array_split(np.arange(size), workers)]
+        fns = [[list(env_fns[g * size:(g + 1) * size][share[g]]) for g in range(groups)]
+               for share in self._shares]
         if backend == "local":
             ctx = multiprocessing.get_context("forkserver")
-            self._workers = [_LocalWorker(ctx, env_fns[s], i) for i, s in enumerate(self._slices)]
-        else:
+            self._workers: list = [_LocalWorker(ctx, f, i) for i, f in enumerate(fns)]
+        elif backend == "ray":
             import ray
 
             actor_class = ray.remote(num_cpus=1)(EnvWorker)
-            self._workers = [_RayWorker(actor_class, env_fns[s], i)
-                             for i, s in enumerate(self._slices)]
+            self._workers = [_RayWorker(actor_class, f, i) for i, f in enumerate(fns)]
+        else:
+            self._workers = [_InlineWorker(f, i) for i, f in enumerate(fns)]
         try:
             spaces = [w.result() for w in self._workers]
         except BaseException:
@@ -191,40 +239,73 @@ class WorkerVectorEnv(gym.vector.VectorEnv):
         self.backend = backend
         self.closed = False
 
-    def _all(self, method: str, per_worker_args: Sequence[tuple]) -> list:
-        """Call ``method`` on every worker at once, then gather in worker order."""
-        for w, args in zip(self._workers, per_worker_args):
-            w.submit(method, *args)
+    @property
+    def groups(self) -> int:
+        return len(self.group_slices)
+
+    def _gather(self) -> list:
+        """The next result of every worker, in worker order."""
         return [w.result() for w in self._workers]
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        results = self._all("reset", [(None if seed is None else seed + s.start, options)
-                                      for s in self._slices])
-        obs = np.concatenate([r[0] for r in results])
-        return obs, join_infos([r[1] for r in results], self._sizes())
+        for w, share in zip(self._workers, self._shares):
+            w.submit("reset", [None if seed is None else seed + g.start + s.start
+                               for g, s in zip(self.group_slices, share)], options)
+        per_worker = self._gather()
+        parts = [[r[g] for r in per_worker] for g in range(self.groups)]
+        obs = np.concatenate([o for part in parts for o, _ in part])
+        return obs, join_infos([i for part in parts for _, i in part], self._sizes_all())
+
+    def step_async(self, group: int, actions) -> None:
+        """Send group ``group``'s actions (``num_envs / groups`` rows) to the workers."""
+        actions = np.asarray(actions)
+        for w, share in zip(self._workers, self._shares):
+            w.submit("step", group, actions[share[group]])
+
+    def step_wait(self, group: int) -> tuple:
+        """Group ``group``'s step results, (obs, rewards, terminations, truncations, infos), in
+        the order the groups were sent."""
+        results = self._gather()
+        obs, rew, term, trunc = (np.concatenate([r[j] for r in results]) for j in range(4))
+        return obs, rew, term, trunc, join_infos([r[4] for r in results], self._sizes(group))
 
     def step(self, actions):
         actions = np.asarray(actions)
-        results = self._all("step", [(actions[s],) for s in self._slices])
-        obs, rew, term, trunc = (np.concatenate([r[j] for r in results]) for j in range(4))
-        return obs, rew, term, trunc, join_infos([r[4] for r in results], self._sizes())
+        for g, sl in enumerate(self.group_slices):
+            self.step_async(g, actions[sl])
+        parts = [self.step_wait(g) for g in range(self.groups)]
+        return join_steps(parts)
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
-        return tuple(v for r in self._all("call", [(name, args, kwargs)] * len(self._workers))
-                     for v in r)
+        for w in self._workers:
+            w.submit("call", name, args, kwargs)
+        per_worker = self._gather()
+        return tuple(v for g in range(self.groups) for r in per_worker for v in r[g])
 
-    def _sizes(self) -> list[int]:
-        return [s.stop - s.start for s in self._slices]
+    def _sizes(self, group: int) -> list[int]:
+        return [share[group].stop - share[group].start for share in self._shares]
+
+    def _sizes_all(self) -> list[int]:
+        return [n for g in range(self.groups) for n in self._sizes(g)]
 
     def close_extras(self, **kwargs: Any) -> None:
         try:
-            self._all("close", [()] * len(self._workers))
+            for w in self._workers:
+                w.submit("close")
+            self._gather()
         finally:
             self._kill()
 
     def _kill(self) -> None:
         for w in self._workers:
             w.kill()
+
+
+def join_steps(parts: Sequence[tuple]) -> tuple:
+    """One step's results from its groups' (``step_wait``), in group order."""
+    obs, rew, term, trunc = (np.concatenate([p[j] for p in parts]) for j in range(4))
+    return obs, rew, term, trunc, join_infos([p[4] for p in parts],
+                                             [len(p[1]) for p in parts])
 
 
 def join_infos(infos: Sequence[dict], sizes: Sequence[int]) -> dict:

@@ -244,7 +244,7 @@ def test_train_tactics_records_how_the_network_flies(tmp_path, capsys):
 
 
 def test_round_cache_is_keyed_on_the_scenario_content(tmp_path, monkeypatch):
-    """A changed scenario (session 6: full fuel by default) must fly again, not reuse rounds
+    """A changed scenario (e.g. full fuel by default) must fly again, not reuse rounds
     cached under the same file name."""
     import dataclasses
 

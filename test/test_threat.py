@@ -120,8 +120,13 @@ def test_expert_threat_variants_order_the_threat_rule():
     assert expert.rule_from_states(base) == 3  # ignore: the table
     assert expert.rule_from_states(base, "defend") == expert.THREAT_RULE
     assert expert.rule_from_states(base, "support_then_defend") == 3
+    assert expert.rule_from_states(base, "shoot_support_defend") == 3
     free = {**base, "G": "N"}
     assert expert.rule_from_states(free, "support_then_defend") == expert.THREAT_RULE
+    cue = {**free, "L": "Y"}
+    assert expert.rule_from_states(cue, "support_then_defend") == expert.THREAT_RULE
+    assert expert.rule_from_states(cue, "shoot_support_defend") == 4  # shoot first
+    assert expert.rule_from_states(free, "shoot_support_defend") == expert.THREAT_RULE
     assert expert.maneuver_of_rule(expert.THREAT_RULE) is expert.Maneuver.TAIL_ESCAPE
     warned = {**base, "W": "Y"}
     assert all(expert.rule_from_states(warned, v) == 1 for v in expert.THREAT_VARIANTS)

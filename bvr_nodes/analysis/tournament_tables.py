@@ -249,3 +249,72 @@ def table_md(doc: dict) -> str:
             + "\n## Missiles\n\n"
             + _markdown(["seat", "launches", "hits", "misses by reason",
                          "in flight at the end (the round ended first)"], reasons))
+
+
+SCORE = {"win": 1.0, "draw": 0.0, "loss": -1.0}
+
+
+def scores_by_round(rounds: Iterable[dict], seat: str) -> dict[tuple[int, str, str], float]:
+    """(seed, colour of ``seat``, opponent) → ``seat``'s score (+1 / 0 / −1) in every round it
+    flew."""
+    out = {}
+    for r in rounds:
+        for colour, s in r["seats"].items():
+            if s == seat:
+                other = next(v for c, v in r["seats"].items() if c != colour)
+                out[(int(r["seed"]), colour, other)] = SCORE[(r["outcome"] or {}).get(
+                    colour, "draw")]
+    return out
+
+
+def paired_effect(rounds_a: Iterable[dict], seat_a: str, rounds_b: Iterable[dict],
+                  seat_b: str) -> dict[str, tuple[int, float, float, float]]:
+    """Per opponent, the paired difference of W − L per round, ``seat_b`` (in ``rounds_b``)
+    minus ``seat_a`` (in ``rounds_a``), over the rounds both flew on the same geometry, colour
+    and opponent: (rounds, mean, low, high), the 95 % interval clustered by geometry; the
+    key ``"all"`` pools the opponents. The runner is deterministic, so the two fly the same
+    round until their decisions differ."""
+    a, b = scores_by_round(rounds_a, seat_a), scores_by_round(rounds_b, seat_b)
+    common = sorted(set(a) & set(b))
+    groups: dict[str, list[tuple[int, float]]] = {}
+    for k in common:
+        d = (k[0], b[k] - a[k])
+        groups.setdefault(k[2], []).append(d)
+        groups.setdefault("all", []).append(d)
+    out = {}
+    for opponent, rows in groups.items():
+        mean, var = clustered_mean([d for _, d in rows], [s for s, _ in rows])
+        half = Z95 * math.sqrt(var)
+        out[opponent] = (len(rows), mean, mean - half, mean + half)
+    return out
+
+
+def compare_md(folder_a: str | Path, seat_a: str, folder_b: str | Path, seat_b: str) -> str:
+    """The paired effect (:func:`paired_effect`) of ``seat_b`` in ``folder_b`` over ``seat_a``
+    in ``folder_a`` as a markdown table, one row per opponent and the pooled row."""
+    effect = paired_effect(read_results(folder_a)["rounds"], seat_a,
+                           read_results(folder_b)["rounds"], seat_b)
+    if not effect:
+        raise ValueError(f"{folder_a} ({seat_a}) and {folder_b} ({seat_b}): no round in common "
+                         "(other seeds, seats or opponents?)")
+    rows = [[opp, str(n), f"{m:+.3f} [{lo:+.3f}, {hi:+.3f}]"]
+            for opp, (n, m, lo, hi) in sorted(effect.items(), key=lambda x: x[0] == "all")]
+    return (f"Paired W − L per round, {seat_b} ({folder_b}) − {seat_a} ({folder_a}), same "
+            "geometry, colour and opponent; 95 % intervals clustered by geometry.\n\n"
+            + _markdown(["opponent", "rounds", "Δ (W − L) / round [95 %]"], rows))
+
+
+def compare_main(argv: Sequence[str]) -> int:
+    """``bvr-tournament compare FOLDER_A SEAT_A FOLDER_B SEAT_B``: print :func:`compare_md`;
+    exit 2 on bad arguments or unreadable folders."""
+    import sys
+
+    if len(argv) != 4:
+        print("usage: bvr-tournament compare FOLDER_A SEAT_A FOLDER_B SEAT_B", file=sys.stderr)
+        return 2
+    try:
+        print(compare_md(*argv), end="")
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"bvr-tournament compare: {exc}", file=sys.stderr)
+        return 2
+    return 0

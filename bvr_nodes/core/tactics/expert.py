@@ -44,6 +44,7 @@ plain expert (``ignore``, the default and the ``expert`` seat) flies the table a
 | ``ignore`` | none | the hand rules as fitted by the paper's network |
 | ``defend`` | before rule 3: tail_escape (drag from the shooter's RWR bearing) | the fly-outs (``results/missile_defence``): a drag begun at launch defeats every shot from 25 km and beyond; begun at the warning only 1 in 3 at 25 km |
 | ``support_then_defend`` | after rule 3 (own missile supported first): tail_escape | a shot of ours already in the air is worth finishing; defend as soon as it needs no support |
+| ``shoot_support_defend`` | after rule 4 (own shot and its support first): tail_escape | shoot first, support the shot, then defend: the belief turns on about where the opponent's R_max begins, before own fire zone, so the variants above never fire at an opponent that holds us in its radar |
 
 S_A and S_V are left out on purpose: these are the hand rules of a pilot who does not weigh
 aspect (S_A, the angle advantage) or a speed difference, the baseline the learned teacher
@@ -77,7 +78,8 @@ RULES: tuple[tuple[int, Maneuver, str], ...] = (
 
 
 #: How the hand rules read the threat parent T (module table).
-THREAT_VARIANTS: tuple[str, ...] = ("ignore", "defend", "support_then_defend")
+THREAT_VARIANTS: tuple[str, ...] = ("ignore", "defend", "support_then_defend",
+                                     "shoot_support_defend")
 #: The rule number of the threat rule (it follows the eight of :data:`RULES`).
 THREAT_RULE = 9
 
@@ -94,10 +96,12 @@ def rule_from_states(states: Mapping[str, str | None], threat: str = "ignore") -
         return THREAT_RULE
     if states.get("G") == fuzzy.YES:
         return 3
-    if believed:
+    if believed and threat == "support_then_defend":
         return THREAT_RULE
     if states.get("L") == fuzzy.YES:
         return 4
+    if believed:
+        return THREAT_RULE
     if states.get("S") == fuzzy.YES:
         if states.get("S_D") != "S" or states.get("S_H") == "P":
             return 5

@@ -70,6 +70,11 @@ def test_a_first_track_shooter_fires_first_in_a_real_round(tmp_path):
     assert stats.rounds == 2 and len(stats.first_shot) == 2
     table = (tmp_path / "table.md").read_text(encoding="utf-8")
     assert "fired first [95 %]" in table and "missiles fired / round" in table
+    # The same run against itself: every paired difference is zero; a seat it lacks, an error.
+    assert tournament.main(["compare", str(tmp_path), "test-0", str(tmp_path), "test-0"]) == 0
+    effect = tournament_tables.paired_effect(doc["rounds"], "test-0", doc["rounds"], "test-0")
+    assert effect["all"] == (2, 0.0, 0.0, 0.0) and effect["expert"][0] == 2
+    assert tournament.main(["compare", str(tmp_path), "test-0", str(tmp_path), "bayes"]) == 2
 
 
 def test_clustered_intervals_count_the_geometry_once():

@@ -1,8 +1,12 @@
 """PHP-ROW PPO trainer (paper Algorithm 1, Table 2), CleanRL-style: read it top to bottom.
 
 ``Args`` holds every hyperparameter (Table 2 defaults); :func:`train` runs the loop with envs in
-subprocesses (or in-process with ``--vector sync``), TensorBoard + CSV logs, a tqdm bar with
-steps/s, periodic checkpoints and exact resume.
+rollout worker processes or Ray actors, several per worker (:mod:`bvr_nodes.training.vector`;
+in this process with ``--vector sync``), TensorBoard + CSV logs, a tqdm bar with steps/s,
+periodic checkpoints and exact resume. The envs step in two groups where they split
+(:func:`rollout_schedule`): the policy samples one group's actions while the workers step the
+other, which changes the order of the random draws and nothing else; ``--vector sync`` and
+``--rollout-groups 1`` are the plain loop, bit for bit as before the workers existed.
 
 Run layout: ``<out_dir>/<run_name>/`` holds ``config.json``, ``progress.csv``, ``tb/``,
 ``checkpoint.pt`` (everything needed to resume) and ``actor.pt`` + ``actor.json`` (the

@@ -1,12 +1,12 @@
 """Rollout workers that each step several environments: local processes or Ray actors.
 
 The trainer's envs as one :class:`gymnasium.vector.VectorEnv` whose sub-environments are
-spread over ``W`` workers, ``k`` per worker. Each worker holds a gymnasium
-:class:`~gymnasium.vector.SyncVectorEnv` of its ``k`` envs, so autoreset (``SAME_STEP``),
+spread over ``W`` workers, ``k`` per worker. Each worker holds its envs in
+one :class:`~gymnasium.vector.SyncVectorEnv` per group (below), so autoreset (``SAME_STEP``),
 ``final_obs`` / ``final_info`` and the info masks are gymnasium's own; this module only carries
-batches to and from the workers and joins them. The learner then runs the policy once per step
-on all ``W·k`` observations (one batched forward pass), while the workers step their JSBSim
-aircraft in parallel.
+batches to and from the workers and joins them. The learner runs the policy once per group and
+step on all its workers' observations (one batched forward pass), while the workers step their
+JSBSim aircraft in parallel.
 
 Why not :class:`~gymnasium.vector.AsyncVectorEnv`: it runs exactly one env per process, so the
 per-step cost of a pipe round trip and of the learner's forward pass is paid per aircraft; a
@@ -17,10 +17,9 @@ worker's autoreset, which expects scalar ``terminated``.
 | --- | --- | --- |
 | ``local`` (default) | ``multiprocessing`` forkserver processes (fresh interpreters: no inherited torch threads) | this process; closed with it |
 | ``ray`` | Ray actors, one CPU each, anywhere in the cluster | ``ray.init(address)``: a local Ray of ``W`` CPUs when the address is empty |
-
 | ``inline`` | :class:`EnvWorker` objects in this process (no parallelism) | this process: the same computation in the same order, to check the others against |
 
-**Groups.** The envs are split into ``groups`` (2 by default) and every worker holds its share
+**Groups.** The envs are split into ``groups`` (the trainer uses 2) and every worker holds its share
 of each group. :meth:`WorkerVectorEnv.step_async` / :meth:`~WorkerVectorEnv.step_wait` step one
 group, so the trainer runs the policy on one group's observations while the workers step the
 other: neither the learner nor the workers wait for each other, and both cores stay busy

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import secrets
 import signal
 import sys
 from collections.abc import Callable
@@ -24,7 +23,14 @@ from bvr_nodes.core.common.config import ConfigError, load_scenario
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.nodes import limits, share_path
 from bvr_nodes.orchestrator.environment import DOMAIN_RANGE, domain_in_use
-from bvr_nodes.orchestrator.graph import RED_SEAT, SEATS, EngageError, EngageOptions, Interrupted
+from bvr_nodes.orchestrator.graph import (
+    RED_SEAT,
+    SEATS,
+    EngageError,
+    EngageOptions,
+    Interrupted,
+    new_round_id,
+)
 from bvr_nodes.orchestrator.round import Round
 from bvr_nodes.orchestrator.summary import _jsonable, markdown_table, summary_text, table5
 from bvr_nodes.orchestrator.supervise import os_error_text, write_atomic
@@ -176,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
                 domain_id=args.domain_id, startup_timeout_s=args.startup_timeout_s,
                 random_geometry=args.random_geometry, live=args.live,
                 pace=args.pace if args.pace is not None else (1.0 if args.live else 0.0),
-                round_id=secrets.token_hex(4), hang_grace_s=args.hang_grace_s)
+                round_id=new_round_id(), hang_grace_s=args.hang_grace_s)
             rnd = Round(opts, lambda: bool(stop), log if rounds == 1 else _quiet, log)
             try:
                 s = rnd.run()

@@ -92,6 +92,12 @@ class StartupTimeout(EngageError):
 
 # --------------------------------------------------------------------------- configuration
 
+
+def new_round_id() -> str:
+    """A fresh round id: ``r`` and 8 hex digits. The letter first keeps YAML (the nodes'
+    parameter files) from reading an id such as ``9287e101`` as a number."""
+    return "r" + secrets.token_hex(4)
+
 @dataclasses.dataclass(frozen=True)
 class EngageOptions:
     """One round's settings (the command-line flags, resolved).
@@ -132,7 +138,7 @@ class EngageOptions:
     random_geometry: bool = False
     live: bool = False
     pace: float = 0.0
-    round_id: str = dataclasses.field(default_factory=lambda: secrets.token_hex(4))
+    round_id: str = dataclasses.field(default_factory=new_round_id)
     hang_grace_s: float = 30.0
 
 

@@ -16,7 +16,7 @@ Seats (:data:`SEATS`; each flies the same actor, sensors and setpoint interface)
 | ``expert`` | the expert rules the network was fitted to |
 | ``aggressive``, ``disciplined``, ``defensive`` | the rule doctrines of :mod:`~bvr_nodes.core.tactics.doctrines` (operational area from the round's scenario) |
 | ``league-<i>``, ``validation-<i>``, ``test-<i>`` | the parametric opponents that fight back, :mod:`~bvr_nodes.core.tactics.doctrine_family` (training league, validation set, test set) |
-| a network file (``*.bif``, ``*.xmlbif``, ``*.npz``) | another fitted network, flown as its metadata says (maneuvers, disengage, keep-in): e.g. an earlier teacher's, ``docs/teacher_session8/network/network.bif`` |
+| a network file (``*.bif``, ``*.xmlbif``, ``*.npz``) | another fitted network, flown as its metadata says (maneuvers, disengage, keep-in): e.g. ``test/data/nine_parent_network/network.bif`` |
 
 Rounds run in ``--workers`` processes (default: the CPU count), or as Ray tasks with ``--ray
 ADDRESS`` (or ``RAY_ADDRESS``; ``--ray local`` starts a local Ray with ``--workers`` CPUs; Ray
@@ -317,8 +317,9 @@ def tournament(seats: Sequence[str], rounds: int, seed: int, settings: Settings,
             bar.close()
     wall = time.perf_counter() - t0
     doc = {"format": FORMAT, "version": VERSION,
-           "settings": _settings_doc(settings, [s for s in SEATS if s in seats], rounds, seed,
-                                     scenario_path),
+           "settings": _settings_doc(settings, [*(s for s in SEATS if s in seats),
+                                                *(s for s in seats if s not in SEATS)],
+                                     rounds, seed, scenario_path),
            "rounds": [p[0] for p in played]}
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")

@@ -7,7 +7,8 @@ Side by side in one run, each measured on this machine now:
 - **training, old settings**: ``bvr-train-actor`` as ``scripts/train_shipped_actor.sh`` runs it
   (``--num-envs 2 --vector sync --torch-threads 1``), rollouts and PPO updates.
 - **training, new settings**: ``--vector workers --workers W --num-envs N`` (``training.vector``:
-  W processes of N/W aircraft each, one batched forward pass per step), optionally on Ray.
+  W processes of N/W aircraft each, each running the policy on its aircraft in one batched
+  forward pass per step and sending whole rollouts), optionally on Ray.
 
 Each training run keeps phase 1's schedule (``--total-timesteps 2000000``) and stops after
 ``--steps``; its rate is its steps over the loop's wall time (``progress.csv``: rollouts,
@@ -54,22 +55,24 @@ def env_steps_per_s(steps: int) -> tuple[float, float]:
 
 def training_steps_per_s(steps: int, out_dir: str, name: str,
                          **settings) -> tuple[float, float, float]:
-    """(env steps/s of the loop, cores busy: CPU seconds of this process and its workers per
-    wall second, CPU µs per env step)."""
-    sampler = _DescendantCpu()
-    own0 = _own_cpu_s()
-    t = time.perf_counter()
+    """(env steps/s, cores busy, CPU µs per env step) from the end of the first update to the
+    end of the run: the start-up (imports, worker processes, JSBSim models) left out.
+
+    CPU is this process's and its workers' (/proc, sampled every 0.2 s)."""
+    progress = os.path.join(out_dir, name, "progress.csv")
+    sampler = _DescendantCpu(progress)
     sampler.start()
     try:
-        run_dir = train(Args(**PHASE1, stop_at_step=steps, out_dir=out_dir, run_name=name,
-                             **settings))
+        train(Args(**PHASE1, stop_at_step=steps, out_dir=out_dir, run_name=name, **settings))
     finally:
         sampler.stop()
-    wall = time.perf_counter() - t
-    with open(os.path.join(run_dir, "progress.csv"), encoding="utf-8") as fh:
-        last = list(csv.DictReader(fh))[-1]
-    cpu = _own_cpu_s() - own0 + sampler.cpu_s()
-    return int(last["global_step"]) / float(last["wall_s"]), cpu / wall, 1e6 * cpu / steps
+    with open(progress, encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    first, last = rows[0], rows[-1]
+    done = int(last["global_step"]) - int(first["global_step"])
+    wall = float(last["wall_s"]) - float(first["wall_s"])
+    cpu = sampler.cpu_s() - sampler.cpu_at_first_row
+    return done / wall, cpu / (sampler.wall_at_end - sampler.wall_at_first_row), 1e6 * cpu / done
 
 
 def _own_cpu_s() -> float:
@@ -78,27 +81,39 @@ def _own_cpu_s() -> float:
 
 
 class _DescendantCpu(threading.Thread):
-    """CPU seconds of this process's descendants (worker processes are the forkserver's
+    """CPU seconds of this process and its descendants (worker processes are the forkserver's
     children, so ``RUSAGE_CHILDREN`` never sees them): /proc sampled every 0.2 s, each
-    process's last reading kept."""
+    process's last reading kept; also the CPU and time when ``progress`` gets its first row."""
 
-    def __init__(self) -> None:
+    def __init__(self, progress: str) -> None:
         super().__init__(daemon=True)
         self._seen: dict[int, float] = {}
         self._halt = threading.Event()
         self._tick = os.sysconf("SC_CLK_TCK")
+        self._progress = progress
+        self.cpu_at_first_row = self.wall_at_first_row = self.wall_at_end = float("nan")
 
     def run(self) -> None:
         while not self._halt.wait(0.2):
             self._sample()
+            if self.cpu_at_first_row != self.cpu_at_first_row and self._has_row():  # nan: not yet
+                self.cpu_at_first_row, self.wall_at_first_row = self.cpu_s(), time.perf_counter()
+
+    def _has_row(self) -> bool:
+        try:
+            with open(self._progress, encoding="utf-8") as fh:
+                return sum(1 for _ in fh) >= 2
+        except OSError:
+            return False
 
     def stop(self) -> None:
         self._sample()
+        self.wall_at_end = time.perf_counter()
         self._halt.set()
         self.join()
 
     def cpu_s(self) -> float:
-        return sum(self._seen.values())
+        return _own_cpu_s() + sum(self._seen.values())
 
     def _sample(self) -> None:
         parent, cpu = {}, {}
@@ -128,20 +143,23 @@ def main() -> None:
     p.add_argument("--num-envs", type=int, default=10, help="envs of the new settings")
     p.add_argument("--workers", type=int, default=2, help="rollout workers of the new settings")
     p.add_argument("--ray", action="store_true", help="new settings' workers as Ray actors")
+    p.add_argument("--no-worker-policy", dest="worker_policy", action="store_false",
+                   help="new settings: the learner runs the policy each step (not the workers)")
     p.add_argument("--rollout-groups", type=int, default=0,
-                   help="new settings' --rollout-groups (0: 2 where they fit; 1: lockstep)")
+                   help="with --no-worker-policy: --rollout-groups (0: 2 where they fit)")
     p.add_argument("--skip-old", action="store_true", help="do not rerun the old settings")
     a = p.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     env, env_us = env_steps_per_s(a.env_steps)
     new = {"num_envs": a.num_envs, "vector": "workers", "workers": a.workers, "ray": a.ray,
-           "rollout_groups": a.rollout_groups}
+           "rollout_groups": a.rollout_groups, "worker_policy": a.worker_policy}
     with tempfile.TemporaryDirectory() as out:
         old = (float("nan"),) * 3 if a.skip_old else training_steps_per_s(
             a.steps, out, "old", num_envs=2, vector="sync")  # the old loop, bit for bit
         new_sps, new_busy, new_us = training_steps_per_s(a.steps, out, "new", **new)
-    label = (f"--vector workers --workers {a.workers} --num-envs {a.num_envs} "
-             f"--rollout-groups {Args(**PHASE1, **new).groups()}" + (" --ray" if a.ray else ""))
+    label = (f"--vector workers --workers {a.workers} --num-envs {a.num_envs}"
+             + (f" --no-worker-policy --rollout-groups {Args(**PHASE1, **new).groups()}"
+                if not a.worker_policy else "") + (" --ray" if a.ray else ""))
     print(f"env alone, one core:      {env:7.0f} steps/s               CPU {env_us:4.0f} µs/step")
     print(f"training, old settings:   {old[0]:7.0f} steps/s  ratio {old[0] / env:.2f}  "
           f"CPU {old[2]:4.0f} µs/step, {old[1]:.2f} cores busy  (--vector sync --num-envs 2)")

@@ -125,14 +125,19 @@ def _short_run(tmp_path, name, **kw):
 
 def test_ppo_on_workers_learns_as_in_process(tmp_path):
     sync = _short_run(tmp_path, "sync", vector="sync")
-    lockstep = _short_run(tmp_path, "lockstep", vector="workers", workers=2, rollout_groups=1)
+    lockstep = _short_run(tmp_path, "lockstep", vector="workers", workers=2,
+                          worker_policy=False, rollout_groups=1)
     assert len(sync) == 3
     assert lockstep == sync
-    # In two groups the policy samples each group's actions apart: other draws, so compare
-    # with the same groups stepped in this process.
-    grouped = _short_run(tmp_path, "grouped", vector="workers", workers=2)
-    assert grouped == _short_run(tmp_path, "inline", vector="inline", workers=2)
-    assert grouped != sync
+    # In two groups the learner samples each group's actions apart, and with the policy in the
+    # workers each worker samples its own: other draws, so compare with the same computation
+    # in this process.
+    grouped = _short_run(tmp_path, "grouped", vector="workers", workers=2, worker_policy=False)
+    assert grouped == _short_run(tmp_path, "grouped_inline", vector="inline", workers=2,
+                                 worker_policy=False)
+    in_workers = _short_run(tmp_path, "in_workers", vector="workers", workers=2)
+    assert in_workers == _short_run(tmp_path, "in_workers_inline", vector="inline", workers=2)
+    assert grouped != sync and in_workers != sync and in_workers != grouped
 
 
 def test_ppo_on_ray_actors_learns_as_in_process(tmp_path):
@@ -152,5 +157,6 @@ def test_ray_flags_are_checked():
     with pytest.raises(ValueError, match="--workers must lie"):
         Args(num_envs=2, workers=3)
     with pytest.raises(ValueError, match="--rollout-groups 2"):
-        Args(num_envs=10, workers=6, rollout_groups=2)
-    assert Args(num_envs=2, workers=2).groups() == 1 and Args(num_envs=20).groups() == 2
+        Args(num_envs=10, workers=6, rollout_groups=2, worker_policy=False)
+    assert Args(num_envs=2, workers=2, worker_policy=False).groups() == 1
+    assert Args(num_envs=20, worker_policy=False).groups() == 2 and Args(num_envs=20).groups() == 1

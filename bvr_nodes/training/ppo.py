@@ -57,10 +57,13 @@ class Args:
     async: gymnasium's AsyncVectorEnv, one subprocess per env; sync: all envs in this process"""
     workers: int = 2
     """rollout workers of --vector workers (at most --num-envs); one per core is the fastest"""
+    worker_policy: bool = True
+    """--vector workers / inline: each worker runs a copy of the policy (sent every update) on
+    its envs and sends back whole rollouts, instead of the learner running it every step"""
     rollout_groups: int = 0
-    """--vector workers / inline: the envs step in this many groups, the policy running on one
-    group while the workers step another (1: all at once); 0: 2 where every worker then holds
-    an env of each group, else 1"""
+    """--vector workers / inline with --no-worker-policy: the envs step in this many groups,
+    the policy running on one group while the workers step another (1: all at once); 0: 2
+    where every worker then holds an env of each group, else 1"""
     ray: bool = False
     """run the rollout workers as Ray actors (one CPU each) instead of local processes; the
     learner stays this process (needs requirements-ray.txt)"""
@@ -180,7 +183,9 @@ class Args:
         return (parts[0], parts[1])
 
     def groups(self) -> int:
-        """Env groups of ``--rollout-groups`` (its 0 resolved)."""
+        """Env groups of ``--rollout-groups`` (its 0 resolved; 1 with --worker-policy)."""
+        if self.worker_policy and self.vector in ("workers", "inline"):
+            return 1
         if self.rollout_groups:
             return self.rollout_groups
         return 2 if self.num_envs % 2 == 0 and self.num_envs // 2 >= self.workers else 1
@@ -366,6 +371,7 @@ def _run(args: Args, envs: gym.vector.VectorEnv, run_dir: str) -> None:
     writer = SummaryWriter(os.path.join(run_dir, "tb"))
 
     raw = envs.unwrapped
+    first = True  # the workers' samplers are seeded at the first rollout after a (re)start
     next_obs, _ = envs.reset(seed=args.seed + 1000 * start_update)
     next_obs = torch.as_tensor(next_obs, dtype=torch.float32)
     next_done = torch.zeros(e)
@@ -381,46 +387,76 @@ def _run(args: Args, envs: gym.vector.VectorEnv, run_dir: str) -> None:
         ep_returns, ep_lengths = [], []
         counts = {"php_hit": 0, "php_miss": 0, "crash": 0}
 
-        parts: list = []  # the groups' results of the step being received
-        for kind, group, step in rollout_schedule(n, len(raw.group_slices)):
-            sl = raw.group_slices[group]
-            if kind == "send":
-                global_step += e // len(raw.group_slices)
-                obs_buf[step, sl] = next_obs[sl]
-                done_buf[step, sl] = next_done[sl]
-                with torch.no_grad():
-                    action, logp, _, value = agent.action_and_value(next_obs[sl])
-                val_buf[step, sl] = value
-                act_buf[step, sl] = action
-                logp_buf[step, sl] = logp
-                raw.step_async(group, action.numpy())
-                continue
-            part = raw.step_wait(group)
-            next_obs[sl] = torch.as_tensor(part[0], dtype=torch.float32)
-            next_done[sl] = torch.as_tensor(np.logical_or(part[2], part[3]), dtype=torch.float32)
-            parts.append(part)
-            if len(parts) < len(raw.group_slices):
-                continue
-            # The whole step through the wrappers as one batch: the statistics and the reward
-            # normaliser see it as if all envs had stepped at once.
-            raw.feed(join_steps(parts) if len(parts) > 1 else parts[0])
-            parts.clear()
-            obs, reward, term, trunc, info = envs.step(None)
-            reward = torch.as_tensor(reward, dtype=torch.float32)
-            # Truncated episodes are cut, not ended: bootstrap from the final observation.
-            if np.any(trunc):
-                final_obs = np.stack([info["final_obs"][i] if trunc[i] else obs[i]
-                                      for i in range(e)]).astype(np.float32)
-                with torch.no_grad():
-                    v_final = agent.value(torch.as_tensor(final_obs))
-                reward = reward + args.gamma * v_final * torch.as_tensor(trunc, dtype=torch.float32)
-            rew_buf[step] = reward
-            for k, v in _final_info_counts(info).items():
-                counts[k] += v
-            if "episode" in info:
-                mask = info["_episode"]
-                ep_returns += list(info["episode"]["r"][mask])
-                ep_lengths += list(info["episode"]["l"][mask])
+        if args.worker_policy and hasattr(raw.source, "rollout"):
+            # The workers run the policy themselves and send whole rollouts back; each step
+            # then goes through the wrappers as one batch, as below.
+            batch = raw.source.rollout(n, agent.state_dict(),
+                                       args.seed + 1000 * start_update if first else None)
+            first = False
+            global_step += n * e
+            obs_buf[:] = torch.as_tensor(batch["obs"])
+            act_buf[:] = torch.as_tensor(batch["action"])
+            logp_buf[:] = torch.as_tensor(batch["logp"])
+            val_buf[:] = torch.as_tensor(batch["value"])
+            ended = np.logical_or(batch["term"], batch["trunc"])
+            done_buf[0] = next_done
+            done_buf[1:] = torch.as_tensor(ended[:-1], dtype=torch.float32)
+            for step in range(n):
+                raw.feed((batch["next_obs"][step], batch["reward"][step], batch["term"][step],
+                          batch["trunc"][step], batch["infos"][step]))
+                _, reward, term, trunc, info = envs.step(None)
+                # Truncated episodes are cut, not ended: bootstrap from the final observation.
+                rew_buf[step] = (torch.as_tensor(reward, dtype=torch.float32) + args.gamma
+                                 * torch.as_tensor(batch["final_value"][step]))
+                for k, v in _final_info_counts(info).items():
+                    counts[k] += v
+                if "episode" in info:
+                    mask = info["_episode"]
+                    ep_returns += list(info["episode"]["r"][mask])
+                    ep_lengths += list(info["episode"]["l"][mask])
+            next_obs = torch.as_tensor(batch["next_obs"][-1], dtype=torch.float32)
+            next_done = torch.as_tensor(ended[-1], dtype=torch.float32)
+        else:
+            parts: list = []  # the groups' results of the step being received
+            for kind, group, step in rollout_schedule(n, len(raw.group_slices)):
+                sl = raw.group_slices[group]
+                if kind == "send":
+                    global_step += e // len(raw.group_slices)
+                    obs_buf[step, sl] = next_obs[sl]
+                    done_buf[step, sl] = next_done[sl]
+                    with torch.no_grad():
+                        action, logp, _, value = agent.action_and_value(next_obs[sl])
+                    val_buf[step, sl] = value
+                    act_buf[step, sl] = action
+                    logp_buf[step, sl] = logp
+                    raw.step_async(group, action.numpy())
+                    continue
+                part = raw.step_wait(group)
+                next_obs[sl] = torch.as_tensor(part[0], dtype=torch.float32)
+                next_done[sl] = torch.as_tensor(np.logical_or(part[2], part[3]), dtype=torch.float32)
+                parts.append(part)
+                if len(parts) < len(raw.group_slices):
+                    continue
+                # The whole step through the wrappers as one batch: the statistics and the reward
+                # normaliser see it as if all envs had stepped at once.
+                raw.feed(join_steps(parts) if len(parts) > 1 else parts[0])
+                parts.clear()
+                obs, reward, term, trunc, info = envs.step(None)
+                reward = torch.as_tensor(reward, dtype=torch.float32)
+                # Truncated episodes are cut, not ended: bootstrap from the final observation.
+                if np.any(trunc):
+                    final_obs = np.stack([info["final_obs"][i] if trunc[i] else obs[i]
+                                          for i in range(e)]).astype(np.float32)
+                    with torch.no_grad():
+                        v_final = agent.value(torch.as_tensor(final_obs))
+                    reward = reward + args.gamma * v_final * torch.as_tensor(trunc, dtype=torch.float32)
+                rew_buf[step] = reward
+                for k, v in _final_info_counts(info).items():
+                    counts[k] += v
+                if "episode" in info:
+                    mask = info["_episode"]
+                    ep_returns += list(info["episode"]["r"][mask])
+                    ep_lengths += list(info["episode"]["l"][mask])
 
         with torch.no_grad():
             next_value = agent.value(next_obs)

@@ -54,16 +54,76 @@ class EnvWorker:
     def __init__(self, env_fns_by_group: Sequence[Sequence[EnvFactory]]) -> None:
         self.groups = [SyncVectorEnv(list(fns), autoreset_mode=AutoresetMode.SAME_STEP)
                        for fns in env_fns_by_group]
+        self._obs: list = [None] * len(self.groups)  # each group's latest observations
+        self._policy = None
+        self._sampler = None
 
     def spaces(self) -> tuple[gym.Space, gym.Space]:
         return self.groups[0].single_observation_space, self.groups[0].single_action_space
 
     def reset(self, seeds: Sequence[int | None], options: dict | None) -> list:
         """Reset every group, group ``g`` from ``seeds[g]`` (its first env's seed)."""
-        return [envs.reset(seed=seed, options=options) for envs, seed in zip(self.groups, seeds)]
+        out = [envs.reset(seed=seed, options=options) for envs, seed in zip(self.groups, seeds)]
+        self._obs = [o for o, _ in out]
+        return out
 
     def step(self, group: int, actions: np.ndarray) -> tuple:
-        return self.groups[group].step(actions)
+        result = self.groups[group].step(actions)
+        self._obs[group] = result[0]
+        return result
+
+    def rollout(self, num_steps: int, policy: dict, seed: int | None) -> dict:
+        """``num_steps`` steps of this worker's envs (all groups as one batch) on ``policy``
+        (an :class:`~bvr_nodes.core.flight.policy.ActorCritic` state_dict), sampling with this
+        worker's own generator (re-seeded with ``seed`` unless None): what the learner's loop
+        records per step, as arrays ``[step, env, ...]`` and a list of per-step infos.
+
+        The action is drawn as ``ActorCritic.action_and_value`` draws it (a Gaussian of the
+        policy's mean and log-std, ``torch.normal``), from a generator of its own so that a
+        worker's draws do not depend on which process it shares (``inline``)."""
+        import torch
+        from torch.distributions import Normal
+
+        from bvr_nodes.core.flight.policy import ActorCritic
+
+        torch.set_num_threads(1)  # one small MLP per step; the workers fill the cores
+        if self._policy is None:
+            # Its random init is overwritten at once; fork_rng keeps it from drawing on the
+            # process's generator, which the learner's minibatches use when inline.
+            with torch.random.fork_rng(devices=[]):
+                self._policy = ActorCritic(hidden=policy["critic.0.weight"].shape[0])
+        self._policy.load_state_dict(policy)
+        if seed is not None or self._sampler is None:
+            self._sampler = torch.Generator().manual_seed(0 if seed is None else seed)
+        agent, envs = self._policy, self.groups
+        rec: dict[str, list] = {k: [] for k in ("obs", "action", "logp", "value", "next_obs",
+                                                "reward", "term", "trunc", "final_value",
+                                                "infos")}
+        for _ in range(num_steps):
+            obs = torch.as_tensor(np.concatenate(self._obs), dtype=torch.float32)
+            with torch.no_grad():
+                mean = agent.actor_mean(obs)
+                std = agent.actor_logstd.expand_as(mean).exp()
+                action = torch.normal(mean, std, generator=self._sampler)
+                logp = Normal(mean, std).log_prob(action).sum(-1)
+                value = agent.value(obs)
+            bounds = np.cumsum([0] + [e.num_envs for e in envs])
+            parts = [self.step(g, action[bounds[g]:bounds[g + 1]].numpy())
+                     for g in range(len(envs))]
+            next_obs, rew, term, trunc = (np.concatenate([p[j] for p in parts]) for j in range(4))
+            info = join_infos([p[4] for p in parts], [e.num_envs for e in envs])
+            final_value = np.zeros(len(trunc), dtype=np.float32)
+            if np.any(trunc):  # bootstrapped by the learner: the value of the cut episode's end
+                final_obs = np.stack([info["final_obs"][i] if trunc[i] else next_obs[i]
+                                      for i in range(len(trunc))]).astype(np.float32)
+                with torch.no_grad():
+                    final_value = agent.value(torch.as_tensor(final_obs)).numpy() * trunc
+            for k, v in (("obs", obs.numpy()), ("action", action.numpy()), ("logp", logp.numpy()),
+                         ("value", value.numpy()), ("next_obs", next_obs), ("reward", rew),
+                         ("term", term), ("trunc", trunc), ("final_value", final_value),
+                         ("infos", info)):
+                rec[k].append(v)
+        return {k: (v if k == "infos" else np.stack(v)) for k, v in rec.items()}
 
     def call(self, name: str, args: tuple, kwargs: dict) -> list[tuple]:
         return [envs.call(name, *args, **kwargs) for envs in self.groups]
@@ -274,6 +334,21 @@ class WorkerVectorEnv(gym.vector.VectorEnv):
             self.step_async(g, actions[sl])
         parts = [self.step_wait(g) for g in range(self.groups)]
         return join_steps(parts)
+
+    def rollout(self, num_steps: int, policy: dict, seed: int | None = None) -> dict:
+        """Every worker's :meth:`EnvWorker.rollout` at once (worker ``w`` re-seeded with
+        ``seed + w`` unless None), joined in env order: arrays ``[step, env, ...]`` and the
+        per-step infos. Needs one group: the workers then wait for nothing in a rollout."""
+        if self.groups != 1:
+            raise ValueError("rollout needs the envs in one group")
+        for i, w in enumerate(self._workers):
+            w.submit("rollout", num_steps, policy, None if seed is None else seed + i)
+        parts = self._gather()
+        out = {k: np.concatenate([p[k] for p in parts], axis=1)
+               for k in parts[0] if k != "infos"}
+        out["infos"] = [join_infos([p["infos"][t] for p in parts], self._sizes(0))
+                        for t in range(num_steps)]
+        return out
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
         for w in self._workers:

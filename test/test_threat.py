@@ -148,3 +148,16 @@ def test_fly_outs_drag_at_launch_defeats_a_30_km_shot_holding_at_15_km_does_not(
     assert not drag["target_crashed"] and not hold["target_crashed"]
     md = missile_defence.table_md([drag, hold])
     assert "| drag | launch |" in md and "| hold | - |" in md
+
+
+def test_t_waits_for_a_believed_shot_due_within_the_horizon():
+    from bvr_nodes.core.sensing.sensors import SensorReport
+    from bvr_nodes.core.sensing.situation import THREAT_HORIZON_S, assess
+
+    world = World(_two_ship(1.0))
+    own = world.states["blue"]
+    far = SensorReport(threat_shot_probability=1.0,
+                       threat_time_to_impact_s=THREAT_HORIZON_S + 10.0)
+    due = dataclasses.replace(far, threat_time_to_impact_s=THREAT_HORIZON_S - 1.0)
+    unlikely = dataclasses.replace(due, threat_shot_probability=0.4)
+    assert [assess(own, r).t_threat for r in (far, due, unlikely)] == [False, True, False]

@@ -44,7 +44,7 @@ Threat awareness (:mod:`~bvr_nodes.core.sensing.threat`; inputs beyond the paper
 
 | symbol | field | unit | definition |
 | --- | --- | --- | --- |
-| T | ``t_threat`` | 0/1 | a shot at us is probably in the air: ``threat_shot_probability`` ≥ :data:`THREAT_THRESHOLD` (a heard seeker, W, counts) |
+| T | ``t_threat`` | 0/1 | a shot at us is probably in the air and due soon: ``threat_shot_probability`` ≥ :data:`THREAT_THRESHOLD` and ``threat_time_to_impact_s`` ≤ :data:`THREAT_HORIZON_S` (a heard seeker, W, counts) |
 | | ``threat_shot_probability`` | - | the shot belief (sensors) |
 | | ``threat_time_to_impact_s`` | s | its estimated time to impact (NaN: no threat) |
 | | ``rwr_bearing_rad`` | rad | compass bearing to the emitter that holds us (NaN: none) |
@@ -104,6 +104,10 @@ SPEED_SCALE_MPS = 340.0
 EARTH_RADIUS_M = 6_371_000.0
 #: P(a shot in the air) from which T is set: a shot more likely than not.
 THREAT_THRESHOLD = 0.5
+#: T waits until the believed shot is due within this (s): a drag begun ~25 s before impact
+#: defeats shots from 25 km and beyond (results/missile_defence), and one begun earlier
+#: gives up the attack for nothing when no shot was fired.
+THREAT_HORIZON_S = 25.0
 #: Below this horizontal speed a velocity has no usable direction; use the nose heading.
 _MIN_TRACK_SPEED_MPS = 1.0
 
@@ -240,7 +244,8 @@ def assess(own: AircraftState, report: SensorReport) -> Situation:
         missile_bearing_rad=report.missile_bearing_rad,
         guided_missile_bearing_rad=report.guided_missile_bearing_rad,
         missiles_left=int(report.missiles_left),
-        t_threat=bool(report.threat_shot_probability >= THREAT_THRESHOLD),
+        t_threat=bool(report.threat_shot_probability >= THREAT_THRESHOLD
+                      and report.threat_time_to_impact_s <= THREAT_HORIZON_S),
         threat_shot_probability=report.threat_shot_probability,
         threat_time_to_impact_s=report.threat_time_to_impact_s,
         rwr_bearing_rad=report.rwr_bearing_rad,

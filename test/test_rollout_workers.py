@@ -94,6 +94,49 @@ def test_groups_step_apart():
         reference.close()
 
 
+def test_worker_rollout_records_what_the_learner_would():
+    """A worker's rollout on the policy: replaying its actions in a SyncVectorEnv gives its
+    observations, rewards and ends; the learner's policy gives its log-probs and values, and
+    the value of every truncated episode's last state."""
+    import torch
+
+    from bvr_nodes.core.flight.policy import ActorCritic
+
+    torch.manual_seed(0)
+    agent = ActorCritic(hidden=128, init_logstd=-0.5)
+    config = EnvConfig(heading_shaping=300.0, php=False, max_steps=60)  # truncations
+    fns = [functools.partial(HeadingEnv, config) for _ in range(4)]
+    envs = WorkerVectorEnv(fns, workers=2)
+    reference = SyncVectorEnv(fns, autoreset_mode=AutoresetMode.SAME_STEP)
+    try:
+        envs.reset(seed=3)
+        batch = envs.rollout(150, agent.state_dict(), seed=0)
+        obs, _ = reference.reset(seed=3)
+        for t in range(150):
+            np.testing.assert_array_equal(batch["obs"][t], obs)
+            o, a = torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(batch["action"][t])
+            with torch.no_grad():
+                _, logp, _, value = agent.action_and_value(o, a)
+            np.testing.assert_allclose(batch["logp"][t], logp.numpy(), rtol=1e-5, atol=1e-5)
+            np.testing.assert_allclose(batch["value"][t], value.numpy(), rtol=1e-5, atol=1e-6)
+            obs, rew, term, trunc, info = reference.step(batch["action"][t])
+            for key, want in (("next_obs", obs), ("reward", rew), ("term", term),
+                              ("trunc", trunc)):
+                np.testing.assert_array_equal(batch[key][t], want, err_msg=key)
+            end = np.stack([info["final_obs"][i] if trunc[i] else obs[i] for i in range(4)])
+            with torch.no_grad():
+                want = agent.value(torch.as_tensor(end, dtype=torch.float32)).numpy() * trunc
+            np.testing.assert_allclose(batch["final_value"][t], want, rtol=1e-5, atol=1e-6)
+        assert batch["trunc"].sum() >= 4 and len(batch["infos"]) == 150
+        # Another rollout goes on from where this one stopped, with new draws.
+        again = envs.rollout(5, agent.state_dict())
+        np.testing.assert_array_equal(again["obs"][0], obs)
+        assert not np.array_equal(again["action"][0], batch["action"][0])
+    finally:
+        envs.close()
+        reference.close()
+
+
 def test_join_infos_fills_what_a_worker_lacks():
     a = {"crash": np.array(["floor", None], dtype=object), "_crash": np.array([True, False])}
     b = {"php_hit": np.array([True]), "_php_hit": np.array([True])}

@@ -4,18 +4,18 @@ Side by side in one run, each measured on this machine now:
 
 - **env alone**: one ``HeadingEnv`` on one core, stepped with small random actions (resets
   included), with phase 1's task (``php_row``, heading shaping 300): what one core simulates.
-- **training, old settings**: ``bvr-train-actor`` as ``scripts/train_shipped_actor.sh`` runs it
+- **training, the shipped actor's settings**: ``bvr-train-actor`` as ``scripts/train_shipped_actor.sh`` runs it
   (``--num-envs 2 --vector sync --torch-threads 1``), rollouts and PPO updates.
-- **training, new settings**: ``--vector workers --workers W --num-envs N`` (``training.vector``:
+- **training, the recipe's settings**: ``--vector workers --workers W --num-envs N`` (``training.vector``:
   W processes of N/W aircraft each, each running the policy on its aircraft in one batched
   forward pass per step and sending whole rollouts), optionally on Ray.
 
 Each training run keeps phase 1's schedule (``--total-timesteps 2000000``) and stops after
 ``--steps``; its rate is its steps over the loop's wall time (``progress.csv``: rollouts,
-GAE, updates, logging, checkpoints; not the start-up). The figure of issue 29 is the new
+GAE, updates, logging, checkpoints; not the start-up). The figure of issue 29 is the recipe's
 settings' rate (target ≥ 3,000 steps/s on the 2-core machine) and its ratio to env alone.
 
-    .venv/bin/python bench/train_speed.py [--steps 30000] [--num-envs 10] [--workers 2] [--ray]
+    .venv/bin/python bench/train_speed.py [--steps 30000] [--num-envs 20] [--workers 2] [--ray]
 """
 
 from __future__ import annotations
@@ -140,33 +140,35 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--steps", type=int, default=30000, help="env steps of each training run")
     p.add_argument("--env-steps", type=int, default=10000, help="steps of the env-alone run")
-    p.add_argument("--num-envs", type=int, default=10, help="envs of the new settings")
-    p.add_argument("--workers", type=int, default=2, help="rollout workers of the new settings")
-    p.add_argument("--ray", action="store_true", help="new settings' workers as Ray actors")
+    p.add_argument("--num-envs", type=int, default=20, help="envs of the recipe's settings")
+    p.add_argument("--workers", type=int, default=2, help="rollout workers of the recipe's settings")
+    p.add_argument("--ray", action="store_true", help="the recipe's workers as Ray actors")
     p.add_argument("--no-worker-policy", dest="worker_policy", action="store_false",
-                   help="new settings: the learner runs the policy each step (not the workers)")
+                   help="the learner runs the policy each step (not the workers)")
     p.add_argument("--rollout-groups", type=int, default=0,
                    help="with --no-worker-policy: --rollout-groups (0: 2 where they fit)")
-    p.add_argument("--skip-old", action="store_true", help="do not rerun the old settings")
+    p.add_argument("--skip-shipped", action="store_true",
+                   help="do not measure the shipped actor's settings")
     a = p.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     env, env_us = env_steps_per_s(a.env_steps)
-    new = {"num_envs": a.num_envs, "vector": "workers", "workers": a.workers, "ray": a.ray,
+    recipe = {"num_envs": a.num_envs, "vector": "workers", "workers": a.workers, "ray": a.ray,
            "rollout_groups": a.rollout_groups, "worker_policy": a.worker_policy}
     with tempfile.TemporaryDirectory() as out:
-        old = (float("nan"),) * 3 if a.skip_old else training_steps_per_s(
-            a.steps, out, "old", num_envs=2, vector="sync")  # the old loop, bit for bit
-        new_sps, new_busy, new_us = training_steps_per_s(a.steps, out, "new", **new)
+        shipped = (float("nan"),) * 3 if a.skip_shipped else training_steps_per_s(
+            a.steps, out, "shipped", num_envs=2, vector="sync")  # the loop before the workers
+        sps, busy, us = training_steps_per_s(a.steps, out, "recipe", **recipe)
     label = (f"--vector workers --workers {a.workers} --num-envs {a.num_envs}"
-             + (f" --no-worker-policy --rollout-groups {Args(**PHASE1, **new).groups()}"
+             + (f" --no-worker-policy --rollout-groups {Args(**PHASE1, **recipe).groups()}"
                 if not a.worker_policy else "") + (" --ray" if a.ray else ""))
     print(f"env alone, one core:      {env:7.0f} steps/s               CPU {env_us:4.0f} µs/step")
-    print(f"training, old settings:   {old[0]:7.0f} steps/s  ratio {old[0] / env:.2f}  "
-          f"CPU {old[2]:4.0f} µs/step, {old[1]:.2f} cores busy  (--vector sync --num-envs 2)")
-    print(f"training, new settings:   {new_sps:7.0f} steps/s  ratio {new_sps / env:.2f}  "
-          f"CPU {new_us:4.0f} µs/step, {new_busy:.2f} cores busy  ({label})")
-    print(f"new / old: {new_sps / old[0]:.2f}; target: new >= 3000 steps/s on 2 cores, a ratio "
-          f"to env of {3000 / 4700:.2f} at the idle machine's 4,700 env steps/s")
+    print(f"training, shipped actor's: {shipped[0]:6.0f} steps/s  ratio {shipped[0] / env:.2f}  "
+          f"CPU {shipped[2]:4.0f} µs/step, {shipped[1]:.2f} cores busy  "
+          "(--vector sync --num-envs 2)")
+    print(f"training, recipe's:       {sps:7.0f} steps/s  ratio {sps / env:.2f}  "
+          f"CPU {us:4.0f} µs/step, {busy:.2f} cores busy  ({label})")
+    print(f"recipe's / shipped actor's: {sps / shipped[0]:.2f}; target: the recipe's >= 3000 "
+          f"steps/s on 2 cores, a ratio to env of {3000 / 4700:.2f} at the idle machine's 4,700")
 
 
 if __name__ == "__main__":

@@ -124,3 +124,13 @@ def test_shipped_recipe_is_the_shipped_actors_phases():
     assert len(phases) == len(commands) == 10
     for args, argv in zip(phases, commands):
         assert learning_settings(args) == learning_settings(parse_args(argv)), args.run_name
+
+
+def test_a_run_resumed_after_its_stop_trains_no_further(tmp_path):
+    from bvr_nodes.training.ppo import Args, train
+
+    args = Args(total_timesteps=2000, stop_at_step=800, buffer_size=400, minibatch_size=200,
+                vector="sync", out_dir=str(tmp_path), run_name="stopped", checkpoint_every=1)
+    train(args)
+    train(args)  # e.g. a recipe phase killed after its last checkpoint, before phase.json
+    assert _updates(tmp_path / "stopped") == [1, 2]

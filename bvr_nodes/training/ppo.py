@@ -379,6 +379,8 @@ def _run(args: Args, envs: gym.vector.VectorEnv, run_dir: str) -> None:
     bar = tqdm(total=args.num_updates * args.buffer_size, initial=global_step, unit="step",
                desc=args.run_name, mininterval=5.0, smoothing=0.05)
     for update in range(start_update, args.num_updates + 1):
+        if 0 < args.stop_at_step <= global_step:
+            break  # resumed after its stop (a recipe phase killed before it was marked done)
         frac = 1.0 - (update - 1.0) / args.num_updates
         lr = frac * args.learning_rate if args.anneal_lr else args.learning_rate
         optimizer.param_groups[0]["lr"] = lr

@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import atexit
 import functools
+import json
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 from bvr_nodes.models import default_actor_path, model_path
@@ -80,3 +83,21 @@ def read_bag(bag: Path) -> dict[str, list[tuple[int, object]]]:
                 stamp = -1
             out[conn.topic].append((stamp, msg))
     return out
+
+
+def wait_until(cond: Callable[[], bool], timeout_s: float, poll_s: float = 0.02) -> bool:
+    """Poll ``cond`` every ``poll_s`` until it holds (True) or ``timeout_s`` passes (False)."""
+    deadline = time.monotonic() + timeout_s
+    while not cond():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(poll_s)
+    return True
+
+
+def graph_doc(out: Path) -> dict:
+    """``bvr-engage``'s ``graph.json`` in ``out`` (``{}`` until it is written and whole)."""
+    try:
+        return json.loads((out / "graph.json").read_text())
+    except (OSError, ValueError):
+        return {}

@@ -20,12 +20,11 @@ import os
 import signal
 import subprocess
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from conftest import allocate_domains
-from engage_runs import engage_args
+from engage_runs import engage_args, graph_doc, wait_until
 
 from bvr_nodes import orchestrator as orch
 
@@ -58,13 +57,6 @@ def _output(out: Path) -> tuple[str, str]:
     return Path(f"{out}.stdout").read_text(), Path(f"{out}.stderr").read_text()
 
 
-def _graph(out: Path) -> dict:
-    try:
-        return json.loads((out / "graph.json").read_text())
-    except (OSError, ValueError):
-        return {}
-
-
 def _state(pid: int) -> str | None:
     """Process state letter (``R``, ``S``, ``T`` ...) from ``/proc``; ``None`` once gone (a
     zombie is gone: it has ended, its new parent just has not reaped it yet)."""
@@ -93,15 +85,6 @@ def _domain_pids(domain: int) -> set[int]:
     return found
 
 
-def _wait(cond: Callable[[], bool], timeout_s: float, poll_s: float = 0.02) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not cond():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(poll_s)
-    return True
-
-
 def _living(pids: set[int]) -> dict[int, str]:
     return {p: s for p in pids if (s := _state(p)) is not None}
 
@@ -113,7 +96,7 @@ def _kill_9_and_check_all_gone(proc: subprocess.Popen[str], domain: int,
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=10)
     t0 = time.monotonic()
-    gone = _wait(lambda: not _living(pids) and not _domain_pids(domain), GONE_WITHIN_S, 0.05)
+    gone = wait_until(lambda: not _living(pids) and not _domain_pids(domain), GONE_WITHIN_S, 0.05)
     left = _living(pids | _domain_pids(domain))
     for pid in left:  # never leave them to the next test
         os.kill(pid, signal.SIGKILL)
@@ -131,10 +114,10 @@ def test_kill_9_of_bvr_engage_takes_the_whole_graph_with_it(tmp_path: Path, doma
                                                             ) -> None:
     out = tmp_path / "run"
     proc = _start(out, domain, "--max-time", "600", "--actor-model", "pid")
-    assert _wait(lambda: _graph(out).get("state") == "running" or proc.poll() is not None,
+    assert wait_until(lambda: graph_doc(out).get("state") == "running" or proc.poll() is not None,
                  STARTUP_S, 0.1), "bvr-engage did not start stepping"
     assert proc.poll() is None, _output(out)[1][-2000:]
-    graph = _graph(out)
+    graph = graph_doc(out)
     pids = {n["pid"] for n in graph["nodes"]}
     assert len(pids) == 8 and pids <= _domain_pids(domain)  # /proc sees what graph.json says
     _kill_9_and_check_all_gone(proc, domain, pids)
@@ -152,15 +135,15 @@ def test_kill_9_during_start_up_leaves_no_frozen_actor(tmp_path: Path, domain: i
     actors: set[int] = set()
 
     def frozen() -> bool:
-        actors.update(n["pid"] for n in _graph(out).get("nodes", [])
+        actors.update(n["pid"] for n in graph_doc(out).get("nodes", [])
                       if n["node"].endswith("/actor_node"))
         return any(_state(p) == "T" for p in actors) or proc.poll() is not None \
-            or _graph(out).get("state") == "running"
+            or graph_doc(out).get("state") == "running"
 
-    assert _wait(frozen, STARTUP_S, 0.01), "the actors were never frozen"
+    assert wait_until(frozen, STARTUP_S, 0.01), "the actors were never frozen"
     assert proc.poll() is None, _output(out)[1][-2000:]
     assert any(_state(p) == "T" for p in actors), "missed the start-up window"
-    _kill_9_and_check_all_gone(proc, domain, {n["pid"] for n in _graph(out)["nodes"]})
+    _kill_9_and_check_all_gone(proc, domain, {n["pid"] for n in graph_doc(out)["nodes"]})
 
 
 # --- outputs that cannot be written -----------------------------------------------------------
@@ -212,7 +195,7 @@ def test_output_gone_mid_run_prints_the_summary_on_stdout(tmp_path: Path, domain
     and the last line says what could not be written."""
     out = tmp_path / "run"
     proc = _start(out, domain, "--max-time", "10", "--actor-model", "pid", "--no-record")
-    assert _wait(lambda: _graph(out).get("state") == "running" or proc.poll() is not None,
+    assert wait_until(lambda: graph_doc(out).get("state") == "running" or proc.poll() is not None,
                  STARTUP_S, 0.01)
     assert proc.poll() is None, _output(out)[1][-2000:]
     out.rename(tmp_path / "moved")

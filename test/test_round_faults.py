@@ -18,11 +18,10 @@ import os
 import signal
 import subprocess
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from engage_runs import engage_args
+from engage_runs import engage_args, graph_doc, wait_until
 
 from bvr_nodes.orchestrator import domain_in_use
 
@@ -51,30 +50,14 @@ def _stderr(out: Path) -> str:
     return Path(f"{out}.stderr").read_text()
 
 
-def _graph(out: Path) -> dict:
-    try:
-        return json.loads((out / "graph.json").read_text())
-    except (OSError, ValueError):
-        return {}
-
-
-def _wait(cond: Callable[[], bool], timeout_s: float, poll_s: float = 0.05) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not cond():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(poll_s)
-    return True
-
-
 def _running(proc: subprocess.Popen[str], out: Path) -> None:
-    assert _wait(lambda: _graph(out).get("state") == "running" or proc.poll() is not None,
+    assert wait_until(lambda: graph_doc(out).get("state") == "running" or proc.poll() is not None,
                  STARTUP_S), "the round never started"
     assert proc.poll() is None, _stderr(out)[-3000:]
 
 
 def _pid(out: Path, node: str) -> int:
-    return next(n["pid"] for n in _graph(out)["nodes"] if n["node"] == node)
+    return next(n["pid"] for n in graph_doc(out)["nodes"] if n["node"] == node)
 
 
 def _finish(proc: subprocess.Popen[str], timeout_s: float) -> int:
@@ -91,7 +74,7 @@ def test_a_domain_another_round_uses_is_refused(ros_domain: int, start_node,
     """Issue 28: two rounds on one ``--domain-id`` mixed silently (7 missiles from a rack of
     4, two ``start`` events each) and both exited 0. Here a simulator holds the domain."""
     start_node("simulator_node", "-p", "mode:=realtime")
-    assert _wait(lambda: domain_in_use(ros_domain), 30.0)
+    assert wait_until(lambda: domain_in_use(ros_domain), 30.0)
     out = tmp_path / "run"
     run = subprocess.run(engage_args(out, "--actor-model", "pid", "--no-record",
                                      "--domain-id", str(ros_domain)),
@@ -119,7 +102,7 @@ def test_another_rounds_simulator_on_a_forced_domain_ends_the_round(
     assert "another round's simulator_node (round without an id" in stderr, stderr[-3000:]
     s = json.loads((out / "summary.json").read_text())
     assert s["end_reason"] == "foreign_round" and "another round" in s["error"]
-    assert len(s["round_id"]) == 8
+    assert len(s["round_id"]) == 9 and s["round_id"][0] == "r"  # a letter, then 8 hex digits
 
 
 def test_a_node_of_another_graph_with_this_rounds_name_ends_the_round(
@@ -149,7 +132,7 @@ def test_a_node_that_stops_answering_is_flagged_then_ends_the_round(tmp_path: Pa
     os.kill(actor, signal.SIGSTOP)
     t_stop = time.monotonic()
     try:
-        assert _wait(lambda: "no command from blue" in _stderr(out), FLAGGED_WITHIN_S), \
+        assert wait_until(lambda: "no command from blue" in _stderr(out), FLAGGED_WITHIN_S), \
             _stderr(out)[-3000:]
         flagged_s = time.monotonic() - t_stop
         rc = _finish(proc, 120.0)

@@ -229,8 +229,10 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
     summary = {k: v for k, v in sidecar.items() if k != "per_engagement"}
     # A dataset written before the contact parent C existed has no C column: its labels never
     # saw C, so it fits the paper's nine-parent network (which loads and flies as it did).
-    variables = (fuzzy.THREAT_VARIABLES if "T" in train_rows[0] and train_rows[0]["T"]
-                 else fuzzy.VARIABLES if "C" in train_rows[0] else fuzzy.PAPER_VARIABLES)
+    # The columns a dataset has say its layout: C and T (eleven), C (ten), neither (nine).
+    first = train_rows[0]
+    variables = (fuzzy.PAPER_VARIABLES if "C" not in first
+                 else fuzzy.THREAT_VARIABLES if first.get("T") else fuzzy.VARIABLES)
     selector = TacticSelector.fit(train_ev, train_y, prior, seed, metadata={
         "dataset": summary, "command": command}, variables=variables)
     fit_s = time.perf_counter() - t0

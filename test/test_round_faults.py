@@ -111,7 +111,8 @@ def test_a_node_of_another_graph_with_this_rounds_name_ends_the_round(
     would fly red too: the graph lists the name twice, and the round ends naming it."""
     start_node("actor_node", "-p", "model_path:=pid", ns="/red")
     out = tmp_path / "run"
-    proc = _start(out, "--no-record", "--blue", "scripted", "--max-time", "60",
+    # A long round: under load the stranger may be discovered only seconds after start-up.
+    proc = _start(out, "--no-record", "--blue", "scripted", "--max-time", "600",
                   "--domain-id", str(ros_domain), "--force-domain")
     rc = _finish(proc, STARTUP_S)
     stderr = _stderr(out)

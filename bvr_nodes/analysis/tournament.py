@@ -83,6 +83,8 @@ from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.training.parallel import map_jobs, single_thread_torch
 
 SEATS: tuple[str, ...] = ("bayes", "expert", *DOCTRINES, *MEMBERS)
+#: The round robin without ``--seats``: the AI, its teacher and the named doctrines.
+DEFAULT_SEATS: tuple[str, ...] = ("bayes", "expert", *DOCTRINES)
 FORMAT = "bvr_nodes.tournament"
 VERSION = 1
 RAY_HINT = "Ray is not installed: pip install -r requirements-ray.txt"
@@ -358,8 +360,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
         prog="bvr-tournament", description="Round robin of tactic seats over random-geometry "
         "rounds in the in-process runner, both colour assignments per geometry.")
-    p.add_argument("--seats", type=_seat_list, default=list(SEATS),
-                   help=f"comma-separated seats (default: {','.join(SEATS)})")
+    p.add_argument("--seats", type=_seat_list, default=list(DEFAULT_SEATS),
+                   help=f"comma-separated seats (default: {','.join(DEFAULT_SEATS)}; also "
+                   "the doctrine family's league-<i>, validation-<i>, test-<i>, or a network "
+                   "file)")
     p.add_argument("--focus", default=None, help="only this seat's pairings (one seat against "
                    "each of the others, e.g. --focus bayes: Experiment 2)")
     p.add_argument("--rounds", type=int, default=20, help="rounds per pairing (default 20; "

@@ -106,13 +106,25 @@ def test_another_rounds_simulator_on_a_forced_domain_ends_the_round(
 
 
 def test_a_node_of_another_graph_with_this_rounds_name_ends_the_round(
-        ros_domain: int, start_node, tmp_path: Path) -> None:
+        ros_domain: int, ros_context, start_node, tmp_path: Path) -> None:
     """A second ``/red/actor_node`` on the domain (another round's, or one started by hand)
     would fly red too: the graph lists the name twice, and the round ends naming it."""
+    import rclpy
+
     start_node("actor_node", "-p", "model_path:=pid", ns="/red")
+    # The stranger is up and discovered before the round starts (a slow start-up under load
+    # would otherwise let a short round end first).
+    probe = rclpy.create_node("probe", context=ros_context)
+    try:
+        assert wait_until(lambda: ("actor_node", "/red") in
+                          probe.get_node_names_and_namespaces(), 60.0, 0.1)
+    finally:
+        probe.destroy_node()
     out = tmp_path / "run"
-    # A long round: under load the stranger may be discovered only seconds after start-up.
-    proc = _start(out, "--no-record", "--blue", "scripted", "--max-time", "600",
+    # Two seats that never fire, paced (600 s at x20: 30 s): the round is surely still running
+    # when the graph's check, once a second, lists the name twice.
+    proc = _start(out, "--no-record", "--red", "scripted", "--blue", "scripted",
+                  "--max-time", "600", "--pace", "20",
                   "--domain-id", str(ros_domain), "--force-domain")
     rc = _finish(proc, STARTUP_S)
     stderr = _stderr(out)

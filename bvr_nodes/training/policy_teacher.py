@@ -2,7 +2,7 @@
 
 The two earlier teachers score a *single deviation*: the outcome teacher
 (``bvr-improve-tactics``) by returns across different rounds, the rollout teacher
-(``bvr-rollout-teacher``) by a forced branch in the same round. Session 9 measured why neither
+(``bvr-rollout-teacher``) by a forced branch in the same round. The rollout teacher's runs measured why neither
 paid: a key's situations are aliased (the ten fuzzy states are not the whole state), so a
 deviation that helps once changes where a policy that takes it *every time* goes (the rollout
 override made the AI spend 0.69 of its time in the key instead of 0.13 and lose the round).
@@ -34,7 +34,7 @@ policy flown as its metadata says (maneuvers, disengage, keep-in), so a league o
 teachers' networks (``docs/teacher_session{5,6,8}/network/``) widens what a change is tested
 against. ``--worst-z`` also requires a candidate not to be worse against any one opponent
 (Δ ≥ that many standard errors per opponent, on selection and confirmation): a pooled gain
-can hide a loss against the opponent it does not suit (session 11: a best response to the
+can hide a loss against the opponent it does not suit (a best response to the
 training seats that lost to a held-out doctrine).
 
 Outputs (``--out DIR``): ``teacher.json`` (the ``bvr-improve-tactics`` format, both values of

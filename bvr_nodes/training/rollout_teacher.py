@@ -18,7 +18,7 @@ each other maneuver, forced for ``--hold-s``, and the outcomes are compared pair
 
 The base rounds see only the configurations the learner meets greedily: 160 rounds (54,009
 rows) left 670 of the 1,728 full configurations to the prior, and the network fitted on them
-flew worse than its start (session 9, docs/tactics_history.md). ``--fit-dataset DIR`` fits on a larger
+flew worse than its start (results/teachers). ``--fit-dataset DIR`` fits on a larger
 ``bvr-improve-tactics`` dataset of the same learner instead (its exploration covers more),
 relabelled by T as ``bvr-train-tactics --teacher`` does; the rollout's own dataset is still
 written.

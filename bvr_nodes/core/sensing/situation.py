@@ -154,6 +154,16 @@ class Situation(NamedVector):
 SITUATION_FIELDS: tuple[str, ...] = Situation.field_names()
 
 
+def height_difference_m(own_east_m: float, own_north_m: float, own_up_m: float,
+                        east_m: float, north_m: float, up_m: float) -> float:
+    """Altitude of the point (east, north, up) minus own altitude, both in ``map`` ENU: the
+    ``up`` difference plus the tangent plane's drop below the sphere, (r_T² − r_A²) / 2R
+    (module docstring, ΔH). NaN in, NaN out."""
+    r2_t = east_m ** 2 + north_m ** 2
+    r2_a = own_east_m ** 2 + own_north_m ** 2
+    return (up_m - own_up_m) + (r2_t - r2_a) / (2.0 * EARTH_RADIUS_M)
+
+
 def paper_wrap_deg(delta_deg: float) -> float:
     """The paper's three-case wrap of φT − φA (degrees): −360 above 180, +360 below −180."""
     if delta_deg > 180.0:
@@ -195,9 +205,8 @@ def assess(own: AircraftState, report: SensorReport) -> Situation:
     t_az = report.target_bearing_rad
     if not math.isfinite(t_az) and math.isfinite(de) and math.isfinite(dn):
         t_az = bearing_of_enu_vector(de, dn)
-    r2_t = report.target_east_m ** 2 + report.target_north_m ** 2
-    r2_a = own.east_m ** 2 + own.north_m ** 2
-    delta_h = du + (r2_t - r2_a) / (2.0 * EARTH_RADIUS_M)
+    delta_h = height_difference_m(own.east_m, own.north_m, own.up_m, report.target_east_m,
+                                  report.target_north_m, report.target_up_m)
 
     tv_e, tv_n, tv_u = report.target_v_east_mps, report.target_v_north_mps, report.target_v_up_mps
     v_t = math.sqrt(tv_e * tv_e + tv_n * tv_n + tv_u * tv_u)

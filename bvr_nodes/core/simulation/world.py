@@ -48,7 +48,7 @@ from bvr_nodes.core.flight.aircraft import (
 )
 from bvr_nodes.core.sensing import sensors
 from bvr_nodes.core.sensing.sensors import RadarTrack, SensorReport
-from bvr_nodes.core.sensing.situation import EARTH_RADIUS_M
+from bvr_nodes.core.sensing.situation import height_difference_m
 from bvr_nodes.core.sensing.threat import ShotBelief, ThreatParams
 from bvr_nodes.core.weapons import engagement
 from bvr_nodes.core.weapons.launch_zones import LaunchZones, default_zones, load_zones
@@ -408,9 +408,8 @@ class World:
         if emitters:
             if track is not None and track.target in emitters:
                 emitter_range = track.range_m
-                altitude = own.altitude_m + track.up_m - own.up_m + (
-                    track.east_m ** 2 + track.north_m ** 2 - own.east_m ** 2
-                    - own.north_m ** 2) / (2.0 * EARTH_RADIUS_M)
+                altitude = own.altitude_m + height_difference_m(
+                    own.east_m, own.north_m, own.up_m, track.east_m, track.north_m, track.up_m)
                 speed = math.sqrt(track.v_east_mps ** 2 + track.v_north_mps ** 2
                                   + track.v_up_mps ** 2)
                 self._emitter_seen[name] = (altitude, speed)

@@ -157,6 +157,23 @@ def test_weapon_launch_holds_and_fires_on_the_cue():
         assert not setpoint(m, hold, CFG).fire
 
 
+def test_tail_escape_shoots_back_only_when_asked_and_free_to():
+    cfg = ManeuverConfig(shoot_back=True)
+    warned = sit(l_launch_cue=True, missile_bearing_rad=0.5, target_bearing_rad=0.4,
+                 w_missile_warning=True)
+    sp = setpoint(Maneuver.TAIL_ESCAPE, warned, cfg)
+    assert sp.fire and angle_close(sp.heading_rad, 0.5 + math.pi)  # fires, still runs
+    assert not setpoint(Maneuver.TAIL_ESCAPE, warned, CFG).fire  # Table 1: no shot
+    busy = sit(l_launch_cue=True, g_datalink_guidance=True, missile_bearing_rad=0.5)
+    assert not setpoint(Maneuver.TAIL_ESCAPE, busy, cfg).fire  # one shot at a time
+    assert not setpoint(Maneuver.TAIL_ESCAPE, sit(missile_bearing_rad=0.5), cfg).fire
+    # The zone: with shoot_back_zone 0 the track must be inside R_ne; none known here.
+    assert not setpoint(Maneuver.TAIL_ESCAPE, warned,
+                        ManeuverConfig(shoot_back=True, shoot_back_zone=0.0)).fire
+    with pytest.raises(ValueError, match="shoot_back_zone"):
+        ManeuverConfig.from_dict({"shoot_back": True, "shoot_back_zone": 1.5})
+
+
 def test_every_setpoint_is_finite_even_with_nothing_known():
     for m in MANEUVERS:
         sp = setpoint(m, Situation(), CFG)

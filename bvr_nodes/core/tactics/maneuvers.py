@@ -9,7 +9,7 @@ freely) and the fire flag. Every setpoint is finite: missing information falls b
 | --- | --- | --- | --- | --- | --- | --- |
 | directional_attack | P_az | 6000 m | 280 m/s | 0.8 | no | P_az → own heading |
 | climbing_expansion | T_az | 8000 m | 280 m/s | 0.5 | no | T_az → T_last → P_az → own heading |
-| tail_escape | M_az + π | 6000 m | 300 m/s | 0.0 | no | M_az + π → T_az + π → RWR bearing + π → own |
+| tail_escape | M_az + π | 6000 m | 300 m/s | 0.0 | no (``shoot_back``: L and not G) | M_az + π → T_az + π → RWR bearing + π → own |
 | offset_guidance | G_az + π/6 | 6000 m | 280 m/s | 0.8 | no | G_az + π/6 → T_az + π/6 → own |
 | s_maneuver | C_az = base ± A | 6000 m | 280 m/s | 0.3 | no | base: T_az → T_last → P_az → own |
 | weapon_launch | hold own | hold own | hold own | 1.0 | L and not G | directional-attack values |
@@ -132,6 +132,8 @@ class ManeuverConfig:
     | fire_zone | - | 1 | weapon launch: fire only when ΔD ≤ R_ne + fire_zone · (R_max − R_ne) of own shot now (:func:`shot_ranges_m`); 1 = on the cue alone (the paper), 0 = inside R_ne |
     | search_memory_s | s | 0 | S maneuver and climbing expansion without a track: steer about the last track's bearing for this long after losing it (T_last, :class:`TrackMemory`); 0 = the penetration point at once (Table 1) |
     | notch_above_m | m | inf | tail escape from a warned missile whose shooter (the track) flies at least this far above us: beam it (M_az ± π/2, the side nearer own heading) instead of the drag, because a look-down seeker loses a beaming target in the Doppler notch (``results/missile_defence``: beam at the warning defeats look-down shots the drag does not); inf = never (Table 1) |
+    | shoot_back | 0/1 | false | tail escape: fire on the launch cue first, when no own missile is under support and the track is inside ``shoot_back_zone`` (the step the escape begins, the nose is still on the track); false = never (Table 1: the escape does not fire) |
+    | shoot_back_zone | - | 1 | the shoot-back's zone, as ``fire_zone``: ΔD ≤ R_ne + this · (R_max − R_ne) |
     | pursuit_margin_mps | m/s | 0 | S maneuver and climbing expansion on a track that runs (its velocity within 90° of the line of sight, abs φT < π/2): fly at least V_T + this, at most :data:`PURSUIT_SPEED_CAP_MPS` (:func:`pursuit_speed_mps`); 0 = the maneuver's own speed (Table 1) |
 
     (*) The default is the scenario origin, which lies between the two start points.
@@ -154,6 +156,8 @@ class ManeuverConfig:
     search_memory_s: float = field(default=0.0, metadata=_rng(0.0, 600.0))
     pursuit_margin_mps: float = field(default=0.0, metadata=_rng(0.0, 200.0))
     notch_above_m: float = field(default=math.inf, metadata=_rng(0.0, math.inf))
+    shoot_back: bool = False
+    shoot_back_zone: float = field(default=1.0, metadata=_rng(0.0, 1.0))
 
     @classmethod
     def from_dict(cls, data: typing.Mapping[str, typing.Any]) -> ManeuverConfig:
@@ -335,7 +339,13 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
             offset = math.pi / 2.0
         if offset > 0.0 and math.isfinite(situation.missile_bearing_rad):
             away = _nearer(own, away + offset, away - offset)
-        return _fly(config.tail_escape, away)
+        escape = _fly(config.tail_escape, away)
+        if config.shoot_back and _may_fire(situation, config.shoot_back_zone):
+            # A shot of our own before the drag: the shooter must defend it, and the drag
+            # alone gives up the attack (results/threats: rounds lost without a shot back).
+            escape = Setpoint(escape.heading_rad, escape.altitude_m, escape.speed_mps,
+                              escape.row, True)
+        return escape
     if m is Maneuver.OFFSET_GUIDANCE:
         off = config.offset_angle_rad
         return _fly(config.offset_guidance,
@@ -351,9 +361,15 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
         altitude_m=_first_finite(situation.own_altitude_m, hold.altitude_m),
         speed_mps=_first_finite(situation.v_a_mps, hold.speed_mps),
         row=config.weapon_launch.row,
-        fire=bool(situation.l_launch_cue and not situation.g_datalink_guidance
-                  and inside_fire_zone(situation, config.fire_zone)),
+        fire=_may_fire(situation, config.fire_zone),
     )
+
+
+def _may_fire(situation: Situation, fire_zone: float) -> bool:
+    """The launch cue, no own missile under support (G: one shot at a time, no ripple) and
+    the track inside ``fire_zone`` (:func:`inside_fire_zone`)."""
+    return bool(situation.l_launch_cue and not situation.g_datalink_guidance
+                and inside_fire_zone(situation, fire_zone))
 
 
 def _nearer(own: float, a: float, b: float) -> float:

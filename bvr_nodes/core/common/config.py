@@ -24,6 +24,8 @@ from typing import Any
 
 import yaml
 
+from bvr_nodes.core.common.team import TeamConfig
+
 #: Largest scenario / config file read (bytes). Real scenarios are a few KiB; the cap keeps
 #: the pure-Python YAML parser well under a second instead of ~40 s on a 50 MB file.
 MAX_CONFIG_BYTES = 1 << 20
@@ -505,6 +507,7 @@ class Scenario:
     | weapons | - | :class:`WeaponsConfig` (the missile) |
     | sensors | - | :class:`SensorsConfig` |
     | rules | - | :class:`RulesConfig` (rack, launch cue, operational area) |
+    | team | - | :class:`~bvr_nodes.core.common.team.TeamConfig` (coalition datalink, target sorting, team outcome) |
     """
 
     aircraft: tuple[AircraftConfig, ...]
@@ -522,6 +525,7 @@ class Scenario:
     weapons: WeaponsConfig = field(default_factory=WeaponsConfig)
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
     rules: RulesConfig = field(default_factory=RulesConfig)
+    team: TeamConfig = field(default_factory=TeamConfig)
 
     def __post_init__(self) -> None:
         names = [a.name for a in self.aircraft]

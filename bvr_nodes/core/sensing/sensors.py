@@ -6,8 +6,8 @@ are NaN (no radar track → no target position), never zero.
 | field | unit | meaning (paper's binary signal) |
 | --- | --- | --- |
 | time_s | s | sim time of the report |
-| radar_track | 0/1 | opponent inside own radar range/azimuth/elevation limits (S) |
-| target_east_m, target_north_m, target_up_m | m | tracked opponent position, ENU ``map`` (NaN without track) |
+| radar_track | 0/1 | the assigned opponent inside own radar range/azimuth/elevation limits (S) |
+| target_east_m, target_north_m, target_up_m | m | assigned opponent's tracked position, ENU ``map``: own radar's, else a wingman's over the datalink (NaN without track) |
 | target_v_east_mps, target_v_north_mps, target_v_up_mps | m/s | tracked opponent velocity, ENU (NaN without track) |
 | target_range_m | m | slant range to the track (NaN without track) |
 | target_bearing_rad | rad | compass bearing to the track, T_az (NaN without track) |
@@ -46,6 +46,9 @@ seeker switches on, ~``seeker_range_m`` from the target, to the end of the fligh
 not; a seeker that lost the target in the Doppler notch keeps radiating while it searches, so
 the warning stays on). A missile in its datalink midcourse is silent: the launch itself is not
 heard. The receiver reports the bearing of the nearest such missile, no range or time to go.
+
+The target is the one the coalition's sorting assigned (:mod:`~bvr_nodes.core.weapons.sorting`;
+in a 1v1 the only opponent); the threat fields consider every opponent.
 
 The world computes one report per aircraft per agent step (noise drawn once, from the scenario
 seed) and serves it from :meth:`~bvr_nodes.core.simulation.world.World.sensor_report`.
@@ -200,21 +203,23 @@ def nearest_bearing(own: AircraftState, pos: np.ndarray, max_range_m: float = ma
 def build_report(time_s: float, own: AircraftState, track: RadarTrack | None,
                  mwr_bearing_rad: float, guided_bearing_rad: float, datalink_active: bool,
                  inside_area: bool, launch_cue: bool, missiles_left: int,
-                 contact: bool = False, threat: typing.Mapping[str, float] | None = None
-                 ) -> SensorReport:
+                 contact: bool = False, threat: typing.Mapping[str, float] | None = None,
+                 radar: bool = True) -> SensorReport:
     """Assemble a :class:`SensorReport` from the sensor outputs (NaN where nothing is known);
     ``contact`` is the world's memory (module table), which a track sets; ``threat`` the
-    ``rwr_*`` and ``threat_*`` fields (absent: nothing heard)."""
+    ``rwr_*`` and ``threat_*`` fields (absent: nothing heard); ``radar``: ``track`` is own
+    radar's (false: a wingman's over the datalink, so ``radar_track`` and the cue are 0)."""
     common = {**(threat or {}),
         "time_s": time_s, "mwr_warning": math.isfinite(mwr_bearing_rad),
         "missile_bearing_rad": mwr_bearing_rad, "datalink_active": datalink_active,
         "guided_missile_bearing_rad": guided_bearing_rad, "inside_area": inside_area,
-        "launch_cue": launch_cue and track is not None, "missiles_left": missiles_left,
+        "launch_cue": launch_cue and track is not None and radar,
+        "missiles_left": missiles_left,
         "contact": contact}
     if track is None:
         return SensorReport(radar_track=False, **common)
     return SensorReport(
-        radar_track=True, target_east_m=track.east_m, target_north_m=track.north_m,
+        radar_track=radar, target_east_m=track.east_m, target_north_m=track.north_m,
         target_up_m=track.up_m, target_v_east_mps=track.v_east_mps,
         target_v_north_mps=track.v_north_mps, target_v_up_mps=track.v_up_mps,
         target_range_m=track.range_m, target_bearing_rad=track.bearing_rad,

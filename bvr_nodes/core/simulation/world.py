@@ -9,7 +9,7 @@ One :meth:`World.step` (the one place that changes state):
 | 3 | crash checks against :class:`~bvr_nodes.core.common.config.LimitsConfig` -> ``operator error`` | :func:`limit_violation` |
 | 4 | every missile advanced over the same 0.2 s (vectorised), seeker, notch, fuze and kill draw, misses | :mod:`~bvr_nodes.core.weapons.missile` |
 | 5 | hits -> ``destroyed``; operational-area boundary -> ``out of area`` | :mod:`~bvr_nodes.core.weapons.engagement` |
-| 6 | every aircraft's sensor report for the new time (launch cue from the launch-zone table) | :mod:`~bvr_nodes.core.sensing.sensors`, :mod:`~bvr_nodes.core.weapons.launch_zones` |
+| 6 | every aircraft's radar tracks (every opponent inside its limits), the coalition datalink's pictures, the target sorting, then the sensor reports for the new time (the assigned target; launch cue from the launch-zone table) | :mod:`~bvr_nodes.core.sensing.sensors`, :mod:`~bvr_nodes.core.sensing.datalink`, :mod:`~bvr_nodes.core.weapons.sorting`, :mod:`~bvr_nodes.core.weapons.launch_zones` |
 | 7 | outcome, once decided | :func:`~bvr_nodes.core.weapons.engagement.decide_outcome` |
 
 Event kinds in :attr:`World.events` (``Event.aircraft`` is the aircraft concerned; for missile
@@ -26,7 +26,21 @@ events the launcher, with ``target`` and ``missile_id`` in ``detail``):
 | ``miss`` | missile_id, target, reason (see :mod:`~bvr_nodes.core.weapons.missile`), ... |
 | ``crash`` | reason, status (``operator error``) |
 | ``out_of_area`` | east_m, north_m, status |
-| ``outcome`` | result (coalition -> win/loss/draw), reason, status (aircraft -> status) |
+| ``outcome`` | result (coalition -> win/loss/draw), reason, status (aircraft -> status); in a team scenario (a coalition of two or more) also kills (aircraft -> hits scored) |
+
+Teams (:mod:`~bvr_nodes.core.common.team`): with one aircraft a side nothing below changes a
+1v1 (the same radar draws in the same order, no wingman to share with, the only opponent is
+the only target, the team outcome keys are off by default).
+
+| what | rule |
+| --- | --- |
+| radar | every opponent inside own radar limits is a track (drawn in scenario order, as before) |
+| picture | own tracks plus the wingmen's, late (:class:`~bvr_nodes.core.sensing.datalink.Datalink`): :meth:`World.picture` |
+| assigned target | :func:`~bvr_nodes.core.weapons.sorting.assign` per coalition: :meth:`World.assigned`; the report's ``target_*`` describe it (own radar's track, else the shared one with ``radar_track`` 0); a launch goes to it and needs own radar's track of it |
+| fire discipline | with ``team.wingman_shots_on_supported`` off, a launch at a target under a wingman's shot in progress is refused (``launch_denied``, reason ``target under a wingman's shot``) and its launch cue is off |
+| threats | RWR: every opponent whose radar tracks us; the shot belief's emitter range: own nearest track of such an emitter |
+| missile support | an aircraft's radar supports its missiles at its assigned target (the sorting keeps an aircraft on the target it guides) |
+| outcome | ``team.end_when_spent``: decided when every coalition still flying but one (or all) is out of missiles and disengaged (:func:`~bvr_nodes.core.weapons.engagement.decide_outcome`) |
 """
 
 from __future__ import annotations
@@ -47,12 +61,14 @@ from bvr_nodes.core.flight.aircraft import (
     InitialConditions,
 )
 from bvr_nodes.core.sensing import sensors
+from bvr_nodes.core.sensing.datalink import RADAR, Datalink, PictureTrack
 from bvr_nodes.core.sensing.sensors import RadarTrack, SensorReport
 from bvr_nodes.core.sensing.situation import height_difference_m
 from bvr_nodes.core.sensing.threat import ShotBelief, ThreatParams
 from bvr_nodes.core.weapons import engagement
 from bvr_nodes.core.weapons.launch_zones import LaunchZones, default_zones, load_zones
 from bvr_nodes.core.weapons.missile import MissileBank, MissileState
+from bvr_nodes.core.weapons.sorting import assign
 
 
 def limit_violation(state: AircraftState, limits: LimitsConfig) -> str | None:
@@ -119,6 +135,11 @@ class World:
         self.outcome_step = 0  # step_count when the outcome was decided
         self.zones = self._zones(scenario.rules.launch_zones_file)
         self.bank = MissileBank(scenario.weapons, seed=scenario.seed)
+        self.sides = sorted(set(self.coalition.values()))
+        self.members = {c: [n for n in self.names if self.coalition[n] == c] for c in self.sides}
+        #: A team scenario: some coalition has two or more aircraft (the outcome adds kills).
+        self.teams = any(len(m) > 1 for m in self.members.values())
+        self.datalink = Datalink(self.names, self.coalition, scenario.team, AGENT_DT_S)
         self.step_count = 0
         self.reset()
 
@@ -160,6 +181,12 @@ class World:
                               cfg.threat_missile_speed_mps, cfg.threat_memory_s,
                               cfg.threat_default_range_m, cfg.mwr_range_m)
         self._beliefs = {n: ShotBelief(params) for n in self.names}
+        self.datalink.reset()
+        self._target_of: dict[str, str | None] = dict.fromkeys(self.names)  # sorting, last step
+        self._kills = dict.fromkeys(self.names, 0)
+        # Shots in progress at each target: launcher names (sorting module), and those of the
+        # step under way (two wingmen pulling the trigger in one step).
+        self._shots: dict[str, set[str]] = {}
         rules = self.scenario.rules
         for i, ac in enumerate(self.scenario.aircraft):
             ic = InitialConditions(ac.lat_deg, ac.lon_deg, ac.altitude_m,
@@ -190,6 +217,36 @@ class World:
     def sensor_report(self, name: str) -> SensorReport:
         """What ``name``'s own sensors know now (computed once per step; see :mod:`sensors`)."""
         return self._reports[name]
+
+    def picture(self, name: str) -> tuple[PictureTrack, ...]:
+        """``name``'s picture now: own radar tracks and the wingmen's (track number order)."""
+        return self._pictures[name]
+
+    def assigned(self, name: str) -> PictureTrack | None:
+        """The track the sorting gave ``name`` now (``None``: nothing in its picture)."""
+        return self._assigned[name]
+
+    def tracks_report(self, name: str) -> dict:
+        """``name``'s picture as plain data, for ``<ac>/tracks`` (JSON): no opponent names.
+
+        ``{"time_s", "assigned": track number or null, "tracks": [{"track", "source", "age_s",
+        "east_m", "north_m", "up_m", "v_east_mps", "v_north_mps", "v_up_mps", "range_m",
+        "bearing_rad", "wingman_shot"}]}``; ``wingman_shot``: a wingman's shot is in progress
+        at it.
+        """
+        assigned = self._assigned[name]
+        blocked = self._blocked(name)
+        tracks = []
+        for pt in self._pictures[name]:
+            tr = pt.track
+            tracks.append({
+                "track": pt.number, "source": pt.source, "age_s": round(pt.age_s, 3),
+                "east_m": tr.east_m, "north_m": tr.north_m, "up_m": tr.up_m,
+                "v_east_mps": tr.v_east_mps, "v_north_mps": tr.v_north_mps,
+                "v_up_mps": tr.v_up_mps, "range_m": tr.range_m, "bearing_rad": tr.bearing_rad,
+                "wingman_shot": tr.target in blocked})
+        return {"time_s": round(self.time_s, 6),
+                "assigned": None if assigned is None else assigned.number, "tracks": tracks}
 
     @property
     def missiles(self) -> list[MissileState]:
@@ -275,6 +332,7 @@ class World:
             out.append(Event(t0, "launch", name, {
                 "missile_id": mid, "target": track.target, "range_m": round(track.range_m, 1),
                 "missiles_left": self.missiles_left[name]}))
+            self._shots.setdefault(track.target, set()).add(name)
             # Its own stream (seed, missile id): the radar-noise stream stays as it was.
             draw = np.random.default_rng((self.scenario.seed, mid, 0x525752)).random()
             if draw < self.scenario.sensors.rwr_launch_share:
@@ -284,9 +342,10 @@ class World:
     def _launch_refusal(self, name: str, t0: float) -> str | None:
         """Why a trigger pull of ``name`` now launches nothing, or ``None`` if it launches.
 
-        Only what is physical: out of the fight, an empty rack, the launch interval, no radar
-        track to give the missile. Range and aspect are the missile's business (the launch
-        cue advises, :func:`~bvr_nodes.core.weapons.engagement.in_launch_envelope`).
+        What is physical: out of the fight, an empty rack, the launch interval, no radar
+        track (of the assigned target) to give the missile; and the team's fire discipline (a
+        target under a wingman's shot, module table). Range and aspect are the missile's
+        business (the launch cue advises, :func:`~bvr_nodes.core.weapons.engagement.in_launch_envelope`).
         """
         if not self.alive[name]:
             return "aircraft is out of the fight"
@@ -297,7 +356,15 @@ class World:
         track = self._tracks[name]
         if track is None:
             return "no radar track"
+        if track.target in self._blocked(name):
+            return "target under a wingman's shot"
         return None
+
+    def _blocked(self, name: str) -> set[str]:
+        """Targets under a wingman's shot in progress that ``name`` may not add a missile to."""
+        if self.scenario.team.wingman_shots_on_supported or not self._shots:
+            return set()
+        return {t for t, owners in self._shots.items() if owners - {name}}
 
     def _missiles(self, t0: float, pos: np.ndarray, out: list[Event]) -> None:
         """Advance the missiles over the step just flown by the aircraft (positions ``pos``)."""
@@ -309,6 +376,7 @@ class World:
                                                   **e.detail}))
             if e.kind == "hit" and self.alive[target]:
                 self._remove(target, engagement.DESTROYED)
+                self._kills[owner] += 1
             if e.kind == "hit":
                 self._contact[owner] = False  # the kill is known: the missile reports its hit
 
@@ -330,36 +398,62 @@ class World:
                     "status": engagement.OUT_OF_AREA}))
 
     def _update_sensors(self) -> None:
-        """Radar tracks and the sensor report of every aircraft for the current time.
+        """Radar tracks, pictures, the sorting and the sensor report of every aircraft for the
+        current time (module table, "Teams").
 
         Also fills the arrays the missiles' datalink reads at the next step: which aircraft
-        each one tracks and that track's position and velocity.
+        each one tracks (its assigned target, own radar) and that track's position and velocity.
         """
         cfg, rules, t = self.scenario.sensors, self.scenario.rules, self.time_s
         bank = self.bank
-        self._tracks: dict[str, RadarTrack | None] = {}
+        own_tracks: dict[str, list[RadarTrack]] = {}
+        for name in self.names:
+            own = self.states[name]
+            found: list[RadarTrack] = []
+            if self.alive[name]:
+                # Every opponent inside the radar's limits (the noise drawn in this order).
+                for other in self.names:
+                    if self.coalition[other] == self.coalition[name] or not self.alive[other]:
+                        continue
+                    tr = sensors.radar_track(own, self.states[other], other, cfg, self.rng)
+                    if tr is not None:
+                        found.append(tr)
+            own_tracks[name] = found
+        self._own_tracks = own_tracks
+        self._pictures = self.datalink.pictures(own_tracks, self.states, self.alive)
+        self._shots = self._shots_in_progress(own_tracks)
+        self._assigned: dict[str, PictureTrack | None] = dict.fromkeys(self.names)
+        for side in self.sides:
+            live = [n for n in self.members[side] if self.alive[n]]
+            if not live:
+                continue
+            if len(live) == 1 and len(self._pictures[live[0]]) <= 1:
+                # One aircraft, at most one track: nothing to sort (every 1v1).
+                picture = self._pictures[live[0]]
+                self._assigned[live[0]] = picture[0] if picture else None
+                continue
+            guiding = {n: {self.names[int(bank.target[k])] for k in
+                           np.flatnonzero((bank.owner == self._index[n]) & ~bank.locked)}
+                       for n in live} if bank.n else {}
+            self._assigned.update(assign(
+                live, self.states, self._pictures, self._target_of, guiding,
+                {n: self._blocked(n) for n in live}, cfg.radar_range_m, rules, self.zones,
+                self.scenario.team))
+        self._target_of = {n: None if a is None else a.target for n, a in self._assigned.items()}
+        self._tracks: dict[str, RadarTrack | None] = {
+            n: a.track if a is not None and a.source == RADAR else None
+            for n, a in self._assigned.items()}
         self._reports: dict[str, SensorReport] = {}
         self._track_of = np.full(len(self.names), -1, dtype=np.intp)
         self._track_pv = np.zeros((6, len(self.names)))
         seekers = bank.n and bool(np.count_nonzero(bank.seeker_on))
         unlocked = bank.n and bool(np.count_nonzero(~bank.locked))
-        for name in self.names:
-            own = self.states[name]
-            track = None
-            if self.alive[name]:
-                # Track the nearest opponent inside the radar's limits.
-                for other in self.names:
-                    if self.coalition[other] == self.coalition[name] or not self.alive[other]:
-                        continue
-                    tr = sensors.radar_track(own, self.states[other], other, cfg, self.rng)
-                    if tr is not None and (track is None or tr.range_m < track.range_m):
-                        track = tr
-            self._tracks[name] = track
         for i, name in enumerate(self.names):
             own = self.states[name]
             track = self._tracks[name]
-            if track is not None:
+            if own_tracks[name]:
                 self._contact[name] = True
+            if track is not None:
                 self._track_of[i] = self._index[track.target]
                 self._track_pv[:, i] = (track.east_m, track.north_m, track.up_m,
                                         track.v_east_mps, track.v_north_mps, track.v_up_mps)
@@ -379,19 +473,36 @@ class World:
                                                           float(bank.p[1, k] - own.north_m))
             cue = track is not None and self._launch_refusal(name, t) is None and \
                 engagement.in_launch_envelope(own, track, rules, self.zones)
+            assigned = self._assigned[name]
             self._reports[name] = sensors.build_report(
-                t, own, track, mwr, guided, supporting,
+                t, own, None if assigned is None else assigned.track, mwr, guided, supporting,
                 engagement.inside_area(own.east_m, own.north_m, rules), cue,
                 self.missiles_left[name], self._contact[name],
-                self._threat(name, own, track, math.isfinite(mwr)))
+                self._threat(name, own, own_tracks[name], math.isfinite(mwr)),
+                radar=track is not None)
 
-    def _threat(self, name: str, own: AircraftState, track: RadarTrack | None,
+    def _shots_in_progress(self, own_tracks: dict[str, list[RadarTrack]]) -> dict[str, set[str]]:
+        """Target → launchers of missiles at it whose seeker is locked or whose launcher is
+        alive and holds the target on radar (:mod:`~bvr_nodes.core.weapons.sorting`)."""
+        bank = self.bank
+        shots: dict[str, set[str]] = {}
+        for k in range(bank.n):
+            owner, target = self.names[int(bank.owner[k])], self.names[int(bank.target[k])]
+            if bank.locked[k] or (self.alive[owner] and any(
+                    tr.target == target for tr in own_tracks[owner])):
+                shots.setdefault(target, set()).add(owner)
+        return shots
+
+    def _threat(self, name: str, own: AircraftState, tracks: list[RadarTrack],
                 warned: bool) -> dict[str, float]:
         """The RWR and shot-belief fields of ``name``'s report (:mod:`~bvr_nodes.core.sensing.threat`):
-        opponents whose radar track is on it, the launch indications, own track of the emitter."""
+        every opponent whose radar tracks it, the launch indications, own nearest track of
+        such an emitter."""
         t, cfg = self.time_s, self.scenario.sensors
-        emitters = [o for o, tr in self._tracks.items()
-                    if tr is not None and tr.target == name and self.alive[o]]
+        emitters = [o for o, trs in self._own_tracks.items()
+                    if self.alive[o] and any(tr.target == name for tr in trs)]
+        track = min((tr for tr in tracks if tr.target in emitters),
+                    key=lambda tr: tr.range_m, default=None)
         rwr_bearing = sensors.nearest_bearing(
             own, np.array([[self.states[o].east_m, self.states[o].north_m,
                             self.states[o].up_m] for o in emitters]).reshape(-1, 3).T)
@@ -406,7 +517,7 @@ class World:
         # the last one, else ours) against the aspect we show it now (cold: far shorter).
         emitter_range = threat_range = math.nan
         if emitters:
-            if track is not None and track.target in emitters:
+            if track is not None:
                 emitter_range = track.range_m
                 altitude = own.altitude_m + height_difference_m(
                     own.east_m, own.north_m, own.up_m, track.east_m, track.north_m, track.up_m)
@@ -427,18 +538,43 @@ class World:
                 "threat_time_to_impact_s": est.time_to_impact_s}
 
     def _decide(self, t1: float, out: list[Event]) -> None:
-        if self._alive_arr.all() and t1 < self.scenario.max_time_s - 1e-9:
+        spent = self._spent() if self.scenario.team.end_when_spent else set()
+        if self._alive_arr.all() and t1 < self.scenario.max_time_s - 1e-9 and not spent:
             return  # nobody is out and there is time left: nothing to decide
         in_flight: dict[str, int] = {}
         for i in self.bank.owner:
             side = self.coalition[self.names[int(i)]]
             in_flight[side] = in_flight.get(side, 0) + 1
         decided = engagement.decide_outcome(self.status, self.coalition, in_flight, t1,
-                                            self.scenario.max_time_s)
+                                            self.scenario.max_time_s, spent)
         if decided is None:
             return
         self.outcome, reason = decided
         self.outcome_reason = reason
         self.outcome_step = self.step_count
-        out.append(Event(t1, "outcome", "", {"result": dict(self.outcome), "reason": reason,
-                                             "status": dict(self.status)}))
+        detail = {"result": dict(self.outcome), "reason": reason, "status": dict(self.status)}
+        if self.teams:
+            detail["kills"] = dict(self._kills)
+        out.append(Event(t1, "outcome", "", detail))
+
+    def _spent(self) -> set[str]:
+        """Coalitions still flying that are out of missiles (none left, none in flight) and
+        disengaged: no live opponent with missiles within ``team.disengage_range_m`` (the
+        referee's geometry)."""
+        firing = {self.coalition[self.names[int(i)]] for i in self.bank.owner}
+        reach2 = self.scenario.team.disengage_range_m ** 2
+        out = set()
+        for side, members in self.members.items():
+            live = [n for n in members if self.alive[n]]
+            if not live or side in firing or any(self.missiles_left[n] > 0 for n in live):
+                continue
+            armed = [o for o in self.names if self.coalition[o] != side and self.alive[o]
+                     and self.missiles_left[o] > 0]
+            if not any(_dist2(self.states[a], self.states[o]) <= reach2
+                       for a in live for o in armed):
+                out.add(side)
+        return out
+
+
+def _dist2(a: AircraftState, b: AircraftState) -> float:
+    return (a.east_m - b.east_m) ** 2 + (a.north_m - b.north_m) ** 2 + (a.up_m - b.up_m) ** 2

@@ -18,6 +18,7 @@ Outcome (``World.outcome``, per coalition ``win`` / ``loss`` / ``draw``), decide
 | one side has no aircraft in the fight and none of its missiles in flight | that side loses, the other wins |
 | both sides are out (mutual kill, double crash) | draw |
 | ``max_time_s`` reached | sides with no aircraft left lose; if several sides still fly, draw |
+| ``team.end_when_spent``: every side still flying but at most one is out of missiles and disengaged | the flying sides draw (``... out of missiles and disengaged``) |
 
 A side that is out but still has missiles in flight waits for them: they may still trade.
 """
@@ -108,23 +109,32 @@ def inside_area(east_m: float, north_m: float, rules: RulesConfig) -> bool:
 
 def decide_outcome(status: dict[str, str], coalition: dict[str, str],
                    missiles_in_flight: dict[str, int], time_s: float,
-                   max_time_s: float) -> tuple[dict[str, str], str] | None:
+                   max_time_s: float, spent: set[str] | frozenset[str] = frozenset()
+                   ) -> tuple[dict[str, str], str] | None:
     """The outcome per coalition and its reason, or ``None`` while undecided (module table).
 
-    ``missiles_in_flight`` counts missiles in flight per coalition.
+    ``missiles_in_flight`` counts missiles in flight per coalition; ``spent``: coalitions
+    still flying that are out of missiles and disengaged (``team.end_when_spent``). When at
+    most one flying coalition is not spent, and no downed side's missile is still in flight,
+    it is decided: downed sides lose, the flying ones draw (reason ``... out of missiles and
+    disengaged``), unless one side alone still flies (then the rule above: it wins).
     """
     sides = sorted(set(coalition.values()))
     flying = {s: any(status[n] == ALIVE for n in status if coalition[n] == s) for s in sides}
     out = [s for s in sides if not flying[s]]
     timeout = time_s >= max_time_s - 1e-9
-    if not out and not timeout:
-        return None
     still = [s for s in sides if flying[s]]
+    fighting = [s for s in still if s not in spent]
+    if not out and not timeout and not (spent and len(fighting) <= 1):
+        return None
     pending = [s for s in out if missiles_in_flight.get(s, 0) > 0]
     # A downed side's missile may still kill a flying one; with nobody flying it cannot
     # change anything (and the simulator stops when all are down, so decide now).
     if pending and still and not timeout:
         return None
+    if spent and len(still) > 1 and len(fighting) <= 1 and not timeout:
+        result = {s: "loss" if s in out else "draw" for s in sides}
+        return result, f"{', '.join(sorted(set(spent) & set(still)))} out of missiles and disengaged"
     if len(still) == 1 and len(sides) > 1:
         result = {s: "win" if s in still else "loss" for s in sides}
         lost = ", ".join(f"{n} {status[n]}" for n in sorted(status) if status[n] != ALIVE)

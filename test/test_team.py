@@ -1,0 +1,169 @@
+"""The team layer in the core (real JSBSim F-16s, no ROS): several radar contacts, the
+coalition datalink, the target sorting, wingman fire discipline and the team outcome."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import pytest
+
+from bvr_nodes.core.common.config import ConfigError, Scenario, from_dict, load_scenario
+from bvr_nodes.core.common.team import TeamConfig
+from bvr_nodes.core.flight.aircraft import AGENT_DT_S, Command
+from bvr_nodes.core.sensing.datalink import DATALINK, RADAR
+from bvr_nodes.core.simulation.world import World
+from bvr_nodes.core.weapons.engagement import decide_outcome
+from bvr_nodes.nodes import share_path
+
+pytestmark = pytest.mark.unit
+
+LEVEL = Command(throttle=0.6)
+KM_LAT = 1.0 / 111.2  # deg of latitude per km
+KM_LON = 1.0 / 96.4  # deg of longitude per km at 30 N
+
+
+def _ac(name: str, side: str, east_km: float, north_km: float, heading: float) -> dict:
+    return {"name": name, "coalition": side, "lat_deg": 30.0 + north_km * KM_LAT,
+            "lon_deg": 120.0 + east_km * KM_LON, "altitude_m": 9000.0,
+            "heading_deg": heading, "speed_mps": 300.0}
+
+
+def _scenario(aircraft: list[dict], team: dict | None = None, **extra) -> Scenario:
+    return from_dict(Scenario, {"aircraft": aircraft, "team": team or {}, **extra})
+
+
+def _fly(world: World, steps: int) -> None:
+    for _ in range(steps):
+        world.step(dict.fromkeys(world.names, LEVEL))
+
+
+def test_the_radar_holds_every_opponent_inside_its_limits() -> None:
+    # red at the origin facing east; blue1 and blue2 30 km ahead, 5 km apart; blue3 behind.
+    w = World(_scenario([_ac("red", "red", 0, 0, 90), _ac("blue1", "blue", 30, 2.5, 270),
+                         _ac("blue2", "blue", 30, -2.5, 270),
+                         _ac("blue3", "blue", -30, 0, 90)]))
+    picture = w.picture("red")
+    assert [p.target for p in picture] == ["blue1", "blue2"]
+    assert all(p.source == RADAR and p.age_s == 0.0 for p in picture)
+    assert [p.number for p in picture] == [1, 2]
+    # The sorting takes one of them as the report's target; the report knows no names.
+    report = w.sensor_report("red")
+    assert report.radar_track and w.assigned("red").target in ("blue1", "blue2")
+    assert report.target_range_m == pytest.approx(w.assigned("red").track.range_m)
+
+
+def test_a_wingman_sees_what_the_other_tracks_only_after_the_latency_and_within_range() -> None:
+    # blue2 faces away from red (no own track); blue1 faces red and tracks it.
+    aircraft = [_ac("red", "red", 0, 0, 90), _ac("blue1", "blue", 40, 0, 270),
+                _ac("blue2", "blue", 45, 3, 90)]
+    w = World(_scenario(aircraft, {"datalink_latency_s": 1.0}))
+    delay = round(1.0 / AGENT_DT_S)
+    assert [p.target for p in w.picture("blue1")] == ["red"]
+    for k in range(delay):
+        assert w.picture("blue2") == (), f"step {k}: shared before the latency"
+        _fly(w, 1)
+    (shared,) = w.picture("blue2")
+    assert shared.source == DATALINK and shared.age_s == pytest.approx(1.0)
+    assert shared.number == w.picture("blue1")[0].number  # one coalition track number
+    # The shared track is blue1's measurement of a second ago, dead-reckoned: not red's truth
+    # (red flies level and straight here, so it is close to it).
+    red = w.states["red"]
+    assert shared.track.east_m == pytest.approx(red.east_m, abs=200.0)
+    report = w.sensor_report("blue2")
+    assert not report.radar_track and not report.launch_cue
+    assert math.isfinite(report.target_range_m)  # the assigned target is the shared track
+    # Out of datalink range: nothing arrives.
+    far = World(_scenario(aircraft, {"datalink_range_m": 1000.0}))
+    _fly(far, delay + 2)
+    assert far.picture("blue2") == ()
+    assert math.isnan(far.sensor_report("blue2").target_range_m)
+
+
+def test_the_tracks_report_names_no_opponent() -> None:
+    w = World(_scenario([_ac("red", "red", 0, 0, 90), _ac("blue1", "blue", 30, 2.5, 270),
+                         _ac("blue2", "blue", 30, -2.5, 270)]))
+    text = json.dumps(w.tracks_report("red"))
+    assert "blue" not in text
+    report = json.loads(text)
+    assert report["assigned"] in (1, 2) and len(report["tracks"]) == 2
+    assert {t["source"] for t in report["tracks"]} == {"radar"}
+
+
+def test_sorting_spreads_a_line_over_the_opposing_line() -> None:
+    w = World(load_scenario(share_path("config", "scenario_4v4.yaml")))
+    for side in ("red", "blue"):
+        targets = [w.assigned(n).target for n in w.members[side]]
+        assert len(set(targets)) == 4, f"{side}: {targets}"
+    # Abreast lines 60 km apart: each takes the one facing it.
+    assert [w.assigned(n).target for n in w.members["blue"]] == ["red1", "red2", "red3", "red4"]
+
+
+def _two_on_one(team: dict) -> World:
+    # blue1 and blue2 side by side, both tracking red 30 km ahead; no launch interval issue.
+    return World(_scenario([_ac("red", "red", 0, 0, 90), _ac("blue1", "blue", 30, 1, 270),
+                            _ac("blue2", "blue", 30, -1, 270)], team))
+
+
+def test_no_second_missile_at_a_target_under_a_wingmans_supported_shot() -> None:
+    w = _two_on_one({})
+    assert w.assigned("blue1").target == w.assigned("blue2").target == "red"
+    events = w.step(dict.fromkeys(w.names, LEVEL), fire={"blue1": True, "blue2": True})
+    launches = [e for e in events if e.kind == "launch"]
+    denied = [e for e in events if e.kind == "launch_denied"]
+    assert [e.aircraft for e in launches] == ["blue1"]
+    assert [(e.aircraft, e.detail["reason"]) for e in denied] == [
+        ("blue2", "target under a wingman's shot")]
+    assert not w.sensor_report("blue2").launch_cue
+    assert w.tracks_report("blue2")["tracks"][0]["wingman_shot"]
+    # Its own follow-up shot is its own business (as in a 1v1).
+    _fly(w, round(w.scenario.rules.min_launch_interval_s / AGENT_DT_S))
+    events = w.step(dict.fromkeys(w.names, LEVEL), fire={"blue1": True, "blue2": False})
+    assert [e.aircraft for e in events if e.kind == "launch"] == ["blue1"]
+
+
+def test_a_doctrine_that_allows_it_fires_both() -> None:
+    w = _two_on_one({"wingman_shots_on_supported": True})
+    events = w.step(dict.fromkeys(w.names, LEVEL), fire={"blue1": True, "blue2": True})
+    assert [e.aircraft for e in events if e.kind == "launch"] == ["blue1", "blue2"]
+
+
+def test_unknown_or_bad_team_keys_are_errors_naming_them() -> None:
+    with pytest.raises(ConfigError, match=r"team\.datalink_rang: unknown key"):
+        _scenario([_ac("red", "red", 0, 0, 90)], {"datalink_rang": 1.0})
+    with pytest.raises(ConfigError, match=r"team\.datalink_latency_s: -1.0 is out of range"):
+        _scenario([_ac("red", "red", 0, 0, 90)], {"datalink_latency_s": -1.0})
+    with pytest.raises(ConfigError, match=r"team\.end_when_spent: expected true/false"):
+        _scenario([_ac("red", "red", 0, 0, 90)], {"end_when_spent": "yes"})
+    assert load_scenario(share_path("config", "scenario_default.yaml")).team == TeamConfig()
+
+
+def test_out_of_missiles_and_disengaged_decides_a_team_round() -> None:
+    aircraft = [_ac("red1", "red", -40, 1, 270), _ac("red2", "red", -40, -1, 270),
+                _ac("blue1", "blue", 40, 1, 90), _ac("blue2", "blue", 40, -1, 90)]
+    rules = {"missiles_per_aircraft": 0}
+    w = World(_scenario(aircraft, {"end_when_spent": True}, rules=rules))
+    events = w.step(dict.fromkeys(w.names, LEVEL))
+    (outcome,) = [e for e in events if e.kind == "outcome"]
+    assert outcome.detail["result"] == {"red": "draw", "blue": "draw"}
+    assert outcome.detail["reason"] == "blue, red out of missiles and disengaged"
+    assert outcome.detail["kills"] == dict.fromkeys(w.names, 0)
+    # Off (the default): the round goes on.
+    w = World(_scenario(aircraft, rules=rules))
+    _fly(w, 5)
+    assert w.outcome is None
+    # Within reach of an armed opponent a spent side is not disengaged.
+    assert decide_outcome({"a": "alive", "b": "alive"}, {"a": "red", "b": "blue"}, {}, 10.0,
+                          600.0, set()) is None
+    result, reason = decide_outcome({"a": "alive", "b": "alive"}, {"a": "red", "b": "blue"}, {},
+                                    10.0, 600.0, {"blue"})
+    assert result == {"red": "draw", "blue": "draw"} and "blue out of missiles" in reason
+
+
+def test_a_1v1_outcome_event_carries_no_team_fields() -> None:
+    sc = load_scenario(share_path("config", "scenario_default.yaml"))
+    w = World(dataclasses.replace(sc, max_time_s=0.4))
+    _fly(w, 2)
+    (outcome,) = [e for e in w.events if e.kind == "outcome"]
+    assert set(outcome.detail) == {"result", "reason", "status"}

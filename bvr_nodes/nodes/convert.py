@@ -7,6 +7,7 @@
 | :class:`~bvr_nodes.core.flight.aircraft.AircraftState` | ``sensor_msgs/JointState`` | :func:`state_to_joint_state`, :func:`joint_state_to_state` |
 | :class:`~bvr_nodes.core.flight.aircraft.Command` | ``sensor_msgs/Joy`` | :func:`joy_to_command`, :func:`command_to_joy`, :func:`joy_fire` |
 | :class:`~bvr_nodes.core.sensing.sensors.SensorReport` | ``sensor_msgs/JointState`` | :func:`sensor_report_to_joint_state`, :func:`joint_state_to_sensor_report` |
+| an aircraft's picture (:meth:`~bvr_nodes.core.simulation.world.World.tracks_report`) | ``std_msgs/String`` (JSON) | :func:`tracks_to_string`, :func:`string_to_tracks` |
 | any named float vector | ``sensor_msgs/JointState`` | :func:`named_vector_to_joint_state`, :func:`joint_state_to_dict` |
 | aircraft and missiles | ``visualization_msgs/Marker`` | :func:`aircraft_markers`, :func:`update_aircraft_markers`, :func:`missile_marker`, :func:`delete_marker` |
 | pre-serialised hot-path messages | CDR ``bytes`` for ``Publisher.publish`` | :class:`PreSerialized`, :func:`odom_encoder`, :func:`encode_odom`, :func:`joint_state_encoder`, :func:`clock_encoder` (and :func:`parse_clock`) |
@@ -23,6 +24,7 @@ plane at the origin; over a 100 km arena the two differ by less than 0.5 deg.
 
 from __future__ import annotations
 
+import json
 import math
 import struct
 from collections.abc import Iterable, Mapping, Sequence
@@ -33,6 +35,7 @@ from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, Joy
+from std_msgs.msg import String
 from visualization_msgs.msg import Marker
 
 from bvr_nodes.core.common import frames
@@ -278,6 +281,32 @@ def joint_state_to_sensor_report(msg: JointState) -> SensorReport:
     if len(msg.name) != len(msg.position):
         raise ValueError(f"{len(msg.name)} names but {len(msg.position)} positions")
     return SensorReport.from_floats(msg.name, msg.position)
+
+
+# --- tracks ----------------------------------------------------------------------------------
+
+def tracks_to_string(report: Mapping, stamp_ns: int) -> String:
+    """``<ac>/tracks``: the picture as JSON, with ``stamp_ns`` (String has no header; NaN and
+    infinities as ``null``, which strict JSON readers accept)."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [clean(x) for x in v]
+        return v
+
+    return String(data=json.dumps({"stamp_ns": int(stamp_ns), **clean(dict(report))},
+                                  allow_nan=False))
+
+
+def string_to_tracks(msg: String) -> dict:
+    """Inverse of :func:`tracks_to_string` (``ValueError`` on anything but its JSON object)."""
+    data = json.loads(msg.data)
+    if not isinstance(data, dict) or not isinstance(data.get("tracks"), list):
+        raise ValueError("<ac>/tracks: expected a JSON object with a 'tracks' list")  # noqa: TRY004
+    return data
 
 
 # --- markers ---------------------------------------------------------------------------------

@@ -11,14 +11,15 @@ Topics (``<ac>`` is each aircraft's ``name`` in the scenario, e.g. ``/red``; QoS
 | ``/clock`` | rosgraph_msgs/Clock | pub | every step (5 Hz sim) | sim time of the state just published |
 | ``<ac>/odom`` | nav_msgs/Odometry | pub | every step (realtime: ``odom_rate_hz``) | pose in ``map`` (ENU m), twist in ``<ac>/base_link`` (FLU m/s, rad/s) |
 | ``<ac>/state`` | sensor_msgs/JointState | pub | as odom | every AircraftState field by name (altitude_m, mach, load_factor_g, ...) |
-| ``<ac>/sensors`` | sensor_msgs/JointState | pub | as odom, when the core has sensors | SensorReport fields by name (NaN = unknown) |
+| ``<ac>/sensors`` | sensor_msgs/JointState | pub | as odom, when the core has sensors | SensorReport fields by name (NaN = unknown); the target is the one the sorting assigned |
+| ``<ac>/tracks`` | std_msgs/String | pub | as odom, while it has a subscriber | JSON: the aircraft's picture (own radar and datalink tracks by track number, the assigned one; :func:`~bvr_nodes.nodes.convert.tracks_to_string`) |
 | ``/engagement/events`` | std_msgs/String | pub | on event | JSON ``Event.as_dict()``: ``start``, the core's (``launch``, ``hit``, ``crash``, ``outcome``, ...), ``end`` |
 | ``/visualization/markers`` | visualization_msgs/MarkerArray | pub | ``marker_rate_hz`` (sim) | per aircraft an arrow and a label, per missile a sphere, in ``map`` |
 | ``/simulator/stats`` | sensor_msgs/JointState | pub | ``marker_rate_hz`` and at the end | counters by name (``red/rejected``, ...) |
 | ``<ac>/control`` | sensor_msgs/Joy | sub | - | axes [aileron, elevator, rudder, throttle], buttons [fire] |
 
 Every published message of step ``k`` is stamped ``k * 0.2 s`` exactly (integer ns); within a
-step every ``state`` and ``sensors`` goes out first, then ``/clock``, then every ``odom``, then
+step every ``state`` and ``sensors`` goes out first, then ``/clock``, then every ``odom`` (and ``tracks``), then
 the step's events. A resent state (lockstep) is ``state`` and ``sensors`` only.
 
 Parameters (read-only, validated at start-up; a bad value exits non-zero naming it):
@@ -225,6 +226,7 @@ class SimulatorNode(Node):
                                                 qos.MARKER_QOS)
         self.stats_pub = self.create_publisher(JointState, "/simulator/stats", qos.STATS_QOS)
         self.odom_pub, self.state_pub, self.sensors_pub, self.control_sub = {}, {}, {}, {}
+        self.tracks_pub = {}
         for n in self.names:
             self.odom_pub[n] = self.create_publisher(Odometry, f"/{n}/odom",
                                                      qos.STATE_QOS)
@@ -232,6 +234,8 @@ class SimulatorNode(Node):
             if self.has_sensors:
                 self.sensors_pub[n] = self.create_publisher(JointState, f"/{n}/sensors",
                                                             qos.STATE_QOS)
+                self.tracks_pub[n] = self.create_publisher(String, f"/{n}/tracks",
+                                                           qos.STATE_QOS)
             self.control_sub[n] = self.create_subscription(
                 Joy, f"/{n}/control", partial(self._on_control, n), qos.CONTROL_QOS)
 
@@ -350,6 +354,10 @@ class SimulatorNode(Node):
         self.clock_pub.publish(self._clock_enc.encode(ns))
         for n in send:
             self._send_odom(n, ns)
+            # Off the lockstep's path, and only for a listener: JSON costs per aircraft.
+            if n in self.tracks_pub and self.tracks_pub[n].get_subscription_count():
+                self.tracks_pub[n].publish(
+                    convert.tracks_to_string(self.world.tracks_report(n), ns))
         if world.step_count % self.marker_every == 0:
             self._publish_markers(ns)
             self._publish_stats(ns)

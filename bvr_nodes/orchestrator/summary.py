@@ -54,6 +54,7 @@ def summarise(events: list[dict], coalitions: dict[str, str],
     | kills | aircraft → hits its missiles scored |
     | crashes | aircraft → operator-error crashes (0 / 1) |
     | missiles_fired, misses | aircraft → launches / misses of its missiles |
+    | teams | coalition → its ``aircraft``, ``result``, ``kills`` (hits its missiles scored), ``losses`` (its aircraft out of the fight), ``missiles_fired`` |
     | steps, sim_time_s | from the ``end`` event |
     | sim_wall_time_s, real_time_factor | the simulator's wall time from step 0 to the end, sim / wall |
     | simulator_counters | lockstep timeouts, stale / rejected commands ... per aircraft |
@@ -79,6 +80,14 @@ def summarise(events: list[dict], coalitions: dict[str, str],
         end_reason = "max_time"
     hits, crashes = _count(events, "hit"), _count(events, "crash")
     launches, misses = _count(events, "launch"), _count(events, "miss")
+    result = outcome.get("result") if outcome else None
+    teams = {}
+    for side in sorted(set(coalitions.values()), key=lambda c: c != "red"):
+        members = [n for n in names if coalitions[n] == side]
+        teams[side] = {"aircraft": members, "result": (result or {}).get(side),
+                       "kills": sum(hits.get(n, 0) for n in members),
+                       "losses": sum(status[n] != "alive" for n in members),
+                       "missiles_fired": sum(launches.get(n, 0) for n in members)}
     return {
         "outcome": outcome.get("result") if outcome else None,
         "outcome_reason": outcome.get("reason", "") if outcome else "",
@@ -89,6 +98,7 @@ def summarise(events: list[dict], coalitions: dict[str, str],
         "crashes": {n: crashes.get(n, 0) for n in names},
         "missiles_fired": {n: launches.get(n, 0) for n in names},
         "misses": {n: misses.get(n, 0) for n in names},
+        "teams": teams,
         "steps": int(stats.get("steps", 0)),
         "sim_time_s": float(stats.get("sim_time_s", (end or {}).get("time_s", 0.0))),
         "sim_wall_time_s": float(stats.get("wall_time_s", math.nan)),
@@ -165,6 +175,11 @@ def summary_text(s: dict[str, Any]) -> str:
              f"outcome: {outcome} ({reason}){end}",
              (f"kills: {per('kills')} | crashes: {per('crashes')} | "
               f"missiles fired: {per('missiles_fired')}"),
+             *(["teams: " + "; ".join(
+                 f"{side} {t['result'] or 'undecided'}: kills {t['kills']}, losses "
+                 f"{t['losses']}, missiles {t['missiles_fired']}"
+                 for side, t in s["teams"].items())]
+               if any(len(t["aircraft"]) > 1 for t in s.get("teams", {}).values()) else []),
              (f"sim {s['sim_time_s']:.1f} s in {s['sim_wall_time_s']:.2f} s wall "
               f"(x{s['real_time_factor']:.1f} real time); start-up {s['startup_s']:.1f} s; "
               f"round {s['total_wall_time_s']:.1f} s; graph peak RSS "

@@ -8,4 +8,5 @@ the rooms, lowest first: common, flight, sensing, weapons, tactics, simulation).
 | :mod:`~bvr_nodes.core.weapons.engagement` | Engagement rules: launch cue, operational area, aircraft status and the outcome | ``ALIVE``, ``DESTROYED``, ``OPERATOR_ERROR``, ``OUT_OF_AREA``, ``end_reason``, ``launch_range_max_m``, ``target_aspect_rad``, ``in_launch_envelope``, ``inside_area``, ``decide_outcome``, ``hold_command``, ``ScriptedPilot`` |
 | :mod:`~bvr_nodes.core.weapons.launch_zones` | Launch zones of the missile (R_max, no-escape R_ne), a table swept from the missile model | ``LaunchZones``, ``zones_from_dict``, ``load_zones``, ``default_zones`` |
 | :mod:`~bvr_nodes.core.weapons.missile` | AIM-120-class active-radar missiles, integrated together as numpy arrays | ``EARTH_RADIUS_M``, ``isa``, ``PHASES``, ``MissileState``, ``MissileEvent``, ``kill_probability``, ``survival_draw``, ``MissileBank`` |
+| :mod:`~bvr_nodes.core.weapons.sorting` | Target sorting: per coalition, whom each aircraft engages, from the aircraft's own pictures | ``GUIDING_BONUS``, ``BLOCKED_PENALTY``, ``score``, ``assign`` |
 """

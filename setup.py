@@ -8,7 +8,7 @@ from setuptools import find_packages, setup
 PACKAGE = "bvr_nodes"
 HERE = os.path.dirname(os.path.abspath(__file__))
 
-NODES = ["simulator_node", "situation_node", "tactics_node", "actor_node", "recorder_node",
+NODES = ["simulator_node", "situation_node", "tactics_node", "actor_node", "crew_node", "recorder_node",
          "teleop_node", "tacview_node", "foxglove_node"]
 #: Trained artifacts shipped in bvr_nodes/models (actors, tactics network and its runtime
 #: tables, their metadata).

@@ -77,8 +77,9 @@ COUNTERS = ACTOR_COUNTERS
 class ActorNode(Node):
     """See module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__("actor_node")
+    def __init__(self, **kwargs) -> None:
+        # kwargs (namespace=...): crew_node hosts one per aircraft in its process.
+        super().__init__("actor_node", **kwargs)
         p = self.declare_parameter(
             "model_path", default_actor_path(),
             ParameterDescriptor(description="actor state_dict (.pt), or 'pid'")).value

@@ -47,8 +47,9 @@ MAX_PENDING_STEPS = 50
 class SituationNode(Node):
     """See module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__("situation_node")
+    def __init__(self, **kwargs) -> None:
+        # kwargs (namespace=...): crew_node hosts one per aircraft in its process.
+        super().__init__("situation_node", **kwargs)
         self.states: dict[int, AircraftState] = {}
         self.reports: dict[int, SensorReport] = {}
         self.newest_ns = -1

@@ -84,8 +84,9 @@ METADATA_LOGGED = ("data_size", "prior", "seed", "accuracy")
 class TacticsNode(Node):
     """See module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__("tactics_node")
+    def __init__(self, **kwargs) -> None:
+        # kwargs (namespace=...): crew_node hosts one per aircraft in its process.
+        super().__init__("tactics_node", **kwargs)
         policy = self._declare("policy", "bayes", f"tactic policy, one of {POLICIES}")
         network = self._declare("network_path", DEFAULT_NETWORK,
                                 "fitted tactic network (.bif/.xmlbif with its .npz beside "

@@ -91,6 +91,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--pace", type=float, default=None,
                    help="lockstep: fly at most this multiple of real time (e.g. 10); "
                    "default: as fast as it goes, 1 with --live")
+    p.add_argument("--crew", action="store_true",
+                   help="run every AI aircraft's situation, tactics and actor nodes in one "
+                   "crew_node process (one Python and torch for all: less memory and CPU "
+                   "for 2v2 / 4v4); default: a process per node")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a "
                    f"free one in {DOMAIN_RANGE[0]}..{DOMAIN_RANGE[1]})")
     p.add_argument("--force-domain", action="store_true",
@@ -182,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
                 domain_id=args.domain_id, startup_timeout_s=args.startup_timeout_s,
                 random_geometry=args.random_geometry, live=args.live,
                 pace=args.pace if args.pace is not None else (1.0 if args.live else 0.0),
-                round_id=new_round_id(), hang_grace_s=args.hang_grace_s)
+                round_id=new_round_id(), hang_grace_s=args.hang_grace_s, crew=args.crew)
             rnd = Round(opts, lambda: bool(stop), log if rounds == 1 else _quiet, log)
             try:
                 s = rnd.run()

@@ -121,6 +121,7 @@ class EngageOptions:
     | pace | lockstep: at most this multiple of real time (0: as fast as it goes) |
     | round_id | the round's id: every event of its simulator carries it (another round's are told apart) |
     | hang_grace_s | wall s an aircraft may go without answering a lockstep step before the round ends |
+    | crew | the AI aircraft's situation, tactics and actor nodes in one ``crew_node`` process |
     """
 
     scenario: Path
@@ -140,6 +141,7 @@ class EngageOptions:
     pace: float = 0.0
     round_id: str = dataclasses.field(default_factory=new_round_id)
     hang_grace_s: float = 30.0
+    crew: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -152,12 +154,14 @@ class NodeSpec:
     | namespace | ``""`` (root) or the aircraft name |
     | seat | the seat it serves (``""`` for the simulator and the recorder) |
     | foreground | inherits this terminal (the human seat's teleop) instead of a log file |
+    | members | ``crew_node``: the per-aircraft nodes it hosts in its one process (``--crew``) |
     """
 
     exe: str
     namespace: str = ""
     seat: str = ""
     foreground: bool = False
+    members: tuple[NodeSpec, ...] = ()
 
     @property
     def fqn(self) -> str:
@@ -228,14 +232,33 @@ LIVE_NODES: tuple[str, ...] = ("tacview_node", "foxglove_node")
 OBSERVERS: tuple[str, ...] = ("recorder_node", "teleop_node", *LIVE_NODES)
 
 
-def graph_nodes(seats: dict[str, str], record: bool, live: bool = False) -> list[NodeSpec]:
-    """Every process of the round, in start order (the simulator last)."""
+#: Seats whose nodes ``--crew`` runs in one ``crew_node`` process (the full chain).
+CREW_SEATS = tuple(s for s in TACTICAL_SEATS if s != "external")
+
+
+def graph_nodes(seats: dict[str, str], record: bool, live: bool = False,
+                crew: bool = False) -> list[NodeSpec]:
+    """Every process of the round, in start order (the simulator last). ``crew``: the
+    situation, tactics and actor nodes of every :data:`CREW_SEATS` aircraft in one
+    ``crew_node`` process (one Python and one torch instead of three per aircraft)."""
     nodes = [NodeSpec("recorder_node")] if record else []
     nodes += [NodeSpec(exe) for exe in LIVE_NODES] if live else []
+    hosted: list[NodeSpec] = []
     for name, seat in seats.items():
-        nodes += [NodeSpec(exe, name, seat, foreground=exe == "teleop_node")
-                  for exe in SEAT_NODES[seat]]
+        specs = [NodeSpec(exe, name, seat, foreground=exe == "teleop_node")
+                 for exe in SEAT_NODES[seat]]
+        if crew and seat in CREW_SEATS:
+            hosted += specs
+        else:
+            nodes += specs
+    if hosted:
+        nodes.append(NodeSpec("crew_node", members=tuple(hosted)))
     return nodes + [NodeSpec("simulator_node")]
+
+
+def expand(nodes: Iterable[NodeSpec]) -> list[NodeSpec]:
+    """The ROS nodes of the processes ``nodes``: a crew's members in its place."""
+    return [m for n in nodes for m in (n.members or (n,))]
 
 
 def start_phases(nodes: list[NodeSpec]) -> list[list[NodeSpec]]:
@@ -302,7 +325,11 @@ def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: E
         "teleop_node": {"use_sim_time": True},
     }
     params = {}
-    nodes = list(nodes)
+    crews = [n for n in nodes if n.members]
+    nodes = expand(nodes)
+    for c in crews:  # the crew process builds these nodes, then they read their own
+        params[c.fqn] = {"ros__parameters": {"aircraft": sorted({m.namespace
+                                                                 for m in c.members})}}
     # The simulator waits for exactly this graph before step 0 (a hand-started graph gets the
     # full chain of every AI aircraft by default, see simulator_node).
     run["simulator_node"]["wait_for_nodes"] = ",".join(

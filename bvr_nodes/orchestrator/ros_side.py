@@ -224,7 +224,10 @@ class _RosSide:
                    for n in names)
 
     def node_up(self, spec: NodeSpec) -> bool:
-        """Whether every endpoint of ``spec`` (:func:`endpoints`) is in the graph."""
+        """Whether every endpoint of ``spec`` (:func:`endpoints`) is in the graph (a crew:
+        of every node it hosts)."""
+        if spec.members:
+            return all(self.node_up(m) for m in spec.members)
         ns = f"/{spec.namespace}" if spec.namespace else "/"
         ep = endpoints(spec, spec.seat in TACTICAL_SEATS)
 

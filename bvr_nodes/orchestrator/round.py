@@ -144,7 +144,7 @@ class Round:
                                   random_geometry=self.opts.random_geometry,
                                   fly_on_s=self.opts.fly_on_s)
         _check_world(scenario, self.opts.scenario)
-        nodes = graph_nodes(seats, self.opts.record, self.opts.live)
+        nodes = graph_nodes(seats, self.opts.record, self.opts.live, self.opts.crew)
         try:
             config_dir: Path | None = share_path("config")
         except FileNotFoundError:
@@ -281,7 +281,7 @@ class Round:
             self.startup["nodes_up_s"] = round(time.monotonic() - t_launch, 3)
             # Lockstep: freeze the actors while the simulator joins, so that it cannot pass
             # its start gate (it waits for them) before the rest of the graph has matched it.
-            frozen = [c for c in self.children if c.spec.exe == "actor_node"] \
+            frozen = [c for c in self.children if c.spec.exe in ("actor_node", "crew_node")] \
                 if scenario["mode"] == "lockstep" else []
             for c in frozen:
                 c.signal(signal.SIGSTOP)

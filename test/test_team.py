@@ -167,3 +167,26 @@ def test_a_1v1_outcome_event_carries_no_team_fields() -> None:
     _fly(w, 2)
     (outcome,) = [e for e in w.events if e.kind == "outcome"]
     assert set(outcome.detail) == {"result", "reason", "status"}
+
+
+def test_crew_runs_every_ai_chain_in_one_process_with_the_same_node_names(tmp_path) -> None:
+    from pathlib import Path
+
+    from bvr_nodes.orchestrator.graph import EngageOptions, graph_nodes, node_parameters
+
+    seats = {"red1": "bayes", "red2": "bayes", "blue1": "expert", "blue2": "scripted"}
+    split = graph_nodes(seats, record=False)
+    crew = graph_nodes(seats, record=False, crew=True)
+    assert [n.exe for n in crew] == ["actor_node", "crew_node", "simulator_node"]
+    (host,) = [n for n in crew if n.members]
+    assert {m.fqn for m in host.members} == {n.fqn for n in split if n.seat in
+                                             ("bayes", "expert")}
+    opts = EngageOptions(scenario=Path("s.yaml"), out=tmp_path)
+    scenario = {"aircraft": [_ac(n, "red" if n.startswith("red") else "blue", 0, 0, 0)
+                             for n in seats]}
+    a, b = (node_parameters(x, scenario, opts, {}) for x in (split, crew))
+    assert b.pop("/crew_node") == {"ros__parameters": {"aircraft": ["blue1", "red1", "red2"]}}
+    waits = [set(x.pop("/simulator_node")["ros__parameters"].pop("wait_for_nodes").split(","))
+             for x in (a, b)]
+    assert waits[0] == waits[1]  # the simulator waits for the same nodes
+    assert a == b  # every hosted node reads the parameters it read as a process

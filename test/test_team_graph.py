@@ -104,3 +104,21 @@ def test_the_summary_has_kills_and_statuses_per_aircraft_and_team(run) -> None:
     assert set(summary["teams"]) == {"red", "blue"}
     assert summary["teams"]["blue"]["aircraft"] == ["blue1", "blue2"]
     assert "blue1" in proc.stdout and "red2" in proc.stdout
+
+
+def test_the_crew_layout_flies_the_same_round(run, tmp_path) -> None:
+    out, _ = run
+    crew = tmp_path / "crew"
+    proc = engage(crew, "--scenario", str(share_path("config", "scenario_2v2.yaml")),
+                  "--seed", str(SEED), "--max-time", str(MAX_TIME_S), "--blue", BLUE,
+                  "--crew", "--no-record")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+
+    def log(folder):
+        return deterministic_events(
+            [json.loads(x) for x in (folder / "events.jsonl").read_text().splitlines()])[1:-1]
+
+    assert log(crew) == log(out)
+    summary = json.loads((crew / "summary.json").read_text())
+    assert set(summary["peak_rss_mb"]) == {"/crew_node", "/simulator_node"}
+    assert summary["actor_counters"].keys() == set(NAMES)  # each hosted actor reports

@@ -93,6 +93,7 @@ Flags:
 | ``--blue`` | ``expert`` | blue seat (table above) |
 | ``--rounds`` | 1 | seeded rounds, with a progress bar and a Table 5-style summary |
 | ``--no-record`` | off | no recorder, no bag |
+| ``--crew`` | off | every AI aircraft's situation, tactics and actor nodes in one ``crew_node`` process (same node names, topics and parameters; one Python and torch: 2v2 / 4v4) |
 | ``--random-geometry`` | off | each round starts in a geometry drawn from its seed (:mod:`bvr_nodes.core.simulation.geometry`, the expert dataset's ranges) |
 | ``--domain-id`` | probed | ``ROS_DOMAIN_ID`` of the graph; refused when another round runs there |
 | ``--force-domain`` | off | use ``--domain-id`` even so (the rounds' ids still tell them apart: the round ends) |
@@ -103,7 +104,7 @@ Outputs (``<out>``; with ``--rounds N`` one ``round_<i>/`` each, plus the tables
 
 | path | content |
 | --- | --- |
-| ``summary.json`` | :func:`summarise`: outcome, kills, crashes, missiles fired, sim / wall time, real-time factor, start-up time, peak RSS per node; ``simulator_counters`` and each actor's ``actor_counters`` (rejected, clamped, wait_timeouts); ``round_id``; ``bag_repair`` when the bag was repaired |
+| ``summary.json`` | :func:`summarise`: outcome, per team (``teams``: result, kills, losses, missiles), kills, crashes, missiles fired, sim / wall time, real-time factor, start-up time, peak RSS per node; ``simulator_counters`` and each actor's ``actor_counters`` (rejected, clamped, wait_timeouts); ``round_id``; ``bag_repair`` when the bag was repaired |
 | ``events.jsonl`` | every ``/engagement/events`` message, as received |
 | ``bag/`` | rosbag2 (MCAP) of every topic (``recorder_node``) |
 | ``scenario.yaml``, ``params.yaml``, ``fastdds.xml`` | exactly what the nodes were given (the profile only if the environment names none) |

@@ -82,8 +82,6 @@ def spin_node(factory, name: str, args: list[str] | None = None,
     spins in :func:`make_executor`'s executor.
     """
     import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.task import Future
 
     rclpy.init(args=args)
     try:
@@ -92,21 +90,33 @@ def spin_node(factory, name: str, args: list[str] | None = None,
         print(f"{name}: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = make_executor(node.context)
+    return spin_nodes([node])
+
+
+def spin_nodes(nodes: list) -> int:
+    """Spin ``nodes`` (one context) in one :func:`make_executor` executor until shutdown, then
+    destroy them in reverse order and shut rclpy down; returns 0 (Ctrl-C / SIGTERM included)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.task import Future
+
+    executor = make_executor(nodes[0].context)
     never = Future()
     try:
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         # Slices of spin_until_future_complete, not spin(): this rclpy's EventsExecutor.spin()
         # never hands a message from another process to its callbacks (and ignores SIGINT);
         # a slice handles every message in it in C++ (spin_once returns after each one).
-        while node.context.ok():
+        while nodes[0].context.ok():
             executor.spin_until_future_complete(never, timeout_sec=SPIN_TIMEOUT_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         ignore_exit_signals()
         executor.shutdown()
-        node.destroy_node()
+        for node in reversed(nodes):
+            node.destroy_node()
         rclpy.try_shutdown()
     return 0
 

@@ -24,14 +24,12 @@ import sys
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.task import Future
 
 from bvr_nodes.core.common.config import AIRCRAFT_NAME, ConfigError
 from bvr_nodes.core.flight.policy import ModelLoadError
-from bvr_nodes.nodes import SPIN_TIMEOUT_S, ignore_exit_signals, make_executor
+from bvr_nodes.nodes import spin_nodes
 from bvr_nodes.nodes.actor_node import ActorNode
 from bvr_nodes.nodes.situation_node import SituationNode
 from bvr_nodes.nodes.tactics_node import TacticsNode
@@ -70,22 +68,7 @@ def main(args: list[str] | None = None) -> int:
         host.destroy_node()
         rclpy.try_shutdown()
         return 2
-    executor = make_executor(host.context)
-    never = Future()
-    try:
-        for node in (host, *nodes):
-            executor.add_node(node)
-        while host.context.ok():  # slices, as spin_node (see there)
-            executor.spin_until_future_complete(never, timeout_sec=SPIN_TIMEOUT_S)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        ignore_exit_signals()
-        executor.shutdown()
-        for node in (*nodes, host):
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_nodes([host, *nodes])
 
 
 if __name__ == "__main__":

@@ -20,3 +20,8 @@ search_memory_s: 15
 # out of missiles, could never be caught, and 48 of the 53 draws against the expert were
 # such chases (seeds 600-649, confirmed on 700-749; experiments/pursuit_sweep.sh).
 pursuit_margin_mps: 60
+# shoot_back: the tail escape fires the launch cue's shot (R_max, no own missile under
+# support) on the step it begins, then drags. Chosen on the validation set of the doctrine
+# family (paired W - L +0.15 a round over 240 rounds, seeds 5000-5019; neutral on the
+# training league, seeds 7000-7009): results/threats.
+shoot_back: true

@@ -16,14 +16,10 @@ MODEL_EXTS = ("pt", "json", "bif", "xmlbif", "npz")
 
 TOOLS = {
     "bvr-train-actor": "bvr_nodes.training.train_actor:main",
-    "bvr-pretrain-actor": "bvr_nodes.training.imitation:main",
     "bvr-eval-actor": "bvr_nodes.training.evaluate:main",
-    "bvr-fly": "bvr_nodes.fly:main",
+    "bvr-fly": "bvr_nodes.analysis.fly:main",
     "bvr-make-dataset": "bvr_nodes.training.dataset:main",
     "bvr-train-tactics": "bvr_nodes.training.train_tactics:main",
-    "bvr-improve-tactics": "bvr_nodes.training.improve_tactics:main",
-    "bvr-rollout-teacher": "bvr_nodes.training.rollout_teacher:main",
-    "bvr-policy-teacher": "bvr_nodes.training.policy_teacher:main",
     "bvr-acmi": "bvr_nodes.analysis.acmi:main",
     "bvr-engage": "bvr_nodes.orchestrator:main",
     "bvr-report": "bvr_nodes.analysis.report:main",

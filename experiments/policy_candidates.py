@@ -1,15 +1,15 @@
 """Paired check of policy-teacher candidates on a round set of your choice.
 
-``bvr-policy-teacher`` keeps a candidate only if it passes its selection threshold; this
-flies named candidates (``KEY=MANEUVER``: the current policy with that parent key decided by
+The policy teacher (``experiments.teachers.policy_teacher``) keeps a candidate only if it
+passes its selection threshold; this flies named candidates (``KEY=MANEUVER``: the current policy with that parent key decided by
 that maneuver) on any geometry seeds, with the run's settings (start network, opponents,
 actor, time limit), and prints each one's paired W − L difference per round, overall and per
 opponent. The base rounds and every candidate's rounds are cached under ``--out``, as the
 teacher caches its own.
 
-    .venv/bin/python experiments/policy_candidates.py runs/policy_teacher_self --seed 700 \\
+    .venv/bin/python -m experiments.policy_candidates runs/policy_teacher_self --seed 700 \\
         'Z|Z|Z|L|N|Y|N|Y|N=directional_attack' 'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver'
-    .venv/bin/python experiments/policy_candidates.py runs/policy_teacher_self --seed 800 \\
+    .venv/bin/python -m experiments.policy_candidates runs/policy_teacher_self --seed 800 \\
         'Z|Z|Z|L|N|Y|N|Y|N=s_maneuver' --network runs/s_maneuver/tactics.bif
 """
 
@@ -22,8 +22,9 @@ from pathlib import Path
 from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 from bvr_nodes.core.tactics.tactic_tables import is_network_file
-from bvr_nodes.training import improve_tactics as it
-from bvr_nodes.training import policy_teacher as pt
+from bvr_nodes.training import teacher_table as tt
+from experiments.teachers import improve_tactics as it
+from experiments.teachers import policy_teacher as pt
 
 
 def _file_tag(path: str) -> str:
@@ -33,7 +34,7 @@ def _file_tag(path: str) -> str:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("run", help="a bvr-policy-teacher --out folder (its summary.json)")
+    p.add_argument("run", help="a policy teacher --out folder (its summary.json)")
     p.add_argument("candidates", nargs="*", metavar="KEY=MANEUVER")
     p.add_argument("--network", action="append", default=[],
                    help="also fly this network without overrides (self stays on the run's "
@@ -56,7 +57,7 @@ def main() -> int:
     try:
         settings = json.loads((Path(a.run) / "summary.json").read_text())["settings"]
     except (OSError, ValueError, KeyError) as exc:
-        p.error(f"{a.run}: not a finished bvr-policy-teacher run ({exc})")
+        p.error(f"{a.run}: not a finished policy teacher run ({exc})")
     games = a.games or settings["games"]
     opponents = a.opponents.split(",") if a.opponents else settings["opponents"]
     tag = "" if opponents == settings["opponents"] else "_".join(
@@ -83,7 +84,7 @@ def main() -> int:
     print(f"base, seeds {a.seed}-{a.seed + games - 1}: {pt.record_of(base)}")
     for cand in a.candidates:
         key, _, maneuver = cand.rpartition("=")
-        keys = it.expand_key(key, flagged=False)
+        keys = tt.expand_key(key, flagged=False)
         idx = [j for j, r in enumerate(base) if any(pt.met(r, k) for k in keys)]
         safe = cand.replace("|", "").replace("=", "_")
         flown = fly(f"{safe}_{tag}{a.seed}_{games}", pt.with_teacher(

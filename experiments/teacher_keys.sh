@@ -6,7 +6,7 @@
 #   none: the teacher's dataset with the expert's labels (the control: same rows, no override)
 #   k1..kN: one override each; all: the whole teacher
 # Usage: experiments/teacher_keys.sh TEACHER_RUN [OUT] [SEED]
-#   TEACHER_RUN: a bvr-improve-tactics --out folder (teacher.json, dataset/)
+#   TEACHER_RUN: an experiments.teachers.improve_tactics --out folder (teacher.json, dataset/)
 #   extra subsets: SUBSETS="k1+k3 k1+k2+k3" experiments/teacher_keys.sh ...
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -4,17 +4,17 @@ A check of an eleventh parent before building it (docs/tactics.md): would "we ar
 inside the tracked opponent's R_max" (its nose-on R_max at its altitude and speed, the
 ``defensive`` doctrine's :func:`~bvr_nodes.core.tactics.doctrines.threat_range_m`; from own
 sensors) separate the opponents against which a key's best maneuver differs? This flies
-``experiments/policy_candidates.py`` with the candidates' overrides applied only where the
+``experiments.policy_candidates`` with the candidates' overrides applied only where the
 threat condition is ``--inside Y`` (ΔD ≤ that range) or ``N``, everywhere else the network's
 own choice, so the two halves of a key are scored apart:
 
-    .venv/bin/python experiments/threat_split.py --inside N runs/policy_teacher_c \\
+    .venv/bin/python -m experiments.threat_split --inside N runs/policy_teacher_c \\
         --seed 600 'Z|Z|Z|L|N|Y|N|Y|N|Y=directional_attack'
 
-Every other argument is ``policy_candidates.py``'s; the cache defaults to
+Every other argument is ``policy_candidates``'; the cache defaults to
 ``RUN/threat_split_<Y|N>``. The split is put into the learner by patching
-:meth:`~bvr_nodes.training.improve_tactics.ExploringTactician.posterior` at import, so the
-spawned workers, which import this file as their main module, fly it too.
+:meth:`~experiments.teachers.improve_tactics.ExploringTactician.posterior` at import, so the
+spawned workers, which import this module as their main module, fly it too.
 """
 
 from __future__ import annotations
@@ -25,10 +25,8 @@ import sys
 from pathlib import Path
 
 from bvr_nodes.core.tactics.doctrines import threat_range_m
-from bvr_nodes.training import improve_tactics as it
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import policy_candidates  # a sibling script, not a package
+from experiments import policy_candidates
+from experiments.teachers import improve_tactics as it
 
 ENV = "BVR_THREAT_SPLIT"
 _posterior = it.ExploringTactician.posterior
@@ -56,7 +54,7 @@ def main() -> int:
     if "--out" not in rest:
         run = next((x for x in rest if (Path(x) / "summary.json").is_file()), None)
         if run is None:
-            p.error("no bvr-policy-teacher run folder (with its summary.json) among the arguments")
+            p.error("no policy teacher run folder (with its summary.json) among the arguments")
         rest += ["--out", str(Path(run) / f"threat_split_{a.inside}")]
     sys.argv = [sys.argv[0], *rest]
     return policy_candidates.main()

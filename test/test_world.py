@@ -128,7 +128,7 @@ def test_same_scenario_same_commands_same_states() -> None:
 def test_bvr_fly_writes_the_plot_and_the_summary(tmp_path) -> None:
     import json
 
-    from bvr_nodes import fly
+    from bvr_nodes.analysis import fly
 
     assert fly.main(["--seconds", "4", "--out", str(tmp_path)]) == 0
     result = json.loads((tmp_path / "flight.json").read_text())

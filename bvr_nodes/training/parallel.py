@@ -1,7 +1,7 @@
 """Run independent jobs in local worker processes (the default) or as Ray tasks.
 
-One implementation for every fan-out of the project that flies many rounds: the tactic
-teacher's iterations (:mod:`bvr_nodes.training.improve_tactics`) and the tournament
+One implementation for every fan-out of the project that flies many rounds: the research
+tactic teachers' iterations (``experiments/teachers/``) and the tournament
 (:mod:`bvr_nodes.analysis.tournament`). Results come back in job order whatever the backend,
 so a run is a pure function of its jobs.
 

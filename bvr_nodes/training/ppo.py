@@ -100,8 +100,9 @@ class Args:
     """updates between checkpoints"""
     torch_threads: int = 1
     init_actor: str = ""
-    """actor file to start the policy mean from (e.g. the PID clone of training.imitation);
-    its log-std is reset to --init-logstd, its critic is not used"""
+    """actor file to start the policy mean from (e.g. the phase before, as
+    scripts/train_shipped_actor.sh does); its log-std is reset to --init-logstd, its critic is
+    not used"""
     critic_warmup_updates: int = 0
     """first updates that train the critic only (the policy stays as initialised)"""
     heading_shaping: float = 0.0

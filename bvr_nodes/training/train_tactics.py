@@ -16,8 +16,9 @@ Each figure: accuracy, per-class recall (NaN for a class without test rows), the
 matrix (rows: label, columns: network, :data:`~bvr_nodes.core.tactics.maneuvers.MANEUVER_NAMES` order)
 and the posterior's calibration (:func:`calibration`: reliability bins of the top probability,
 ECE, NLL). The label is the dataset's ``expert_maneuver`` column: the expert rules for a
-``bvr-make-dataset`` dataset, the learnt teacher for a ``bvr-improve-tactics`` one (whose test
-rows come from rounds against opponents outside the training set).
+``bvr-make-dataset`` dataset, the learnt teacher for a research teacher's one
+(``experiments/teachers/``; its test rows come from rounds against opponents outside the
+training set).
 
 Outputs ``<out>.bif``, ``<out>.xmlbif``, ``<out>.json`` and the runtime tables ``<out>.npz``
 (what ``tactics_node`` loads; default ``--out`` is the shipped ``bvr_nodes/models/tactics``);
@@ -27,9 +28,11 @@ a BIF / XMLBIF / NPZ round-trip check (largest posterior difference on the test 
 reloading each file). Beside the model the sidecar itself is copied as
 ``<out>_dataset.json``.
 
-With ``--teacher teacher.json`` the labels are replaced by that teacher table's before the fit
-(a ``bvr-improve-tactics`` dataset only: the key needs its ``inside_r_ne`` column). A subset of
-a learnt teacher's overrides, fitted this way, is how each override is tried on its own.
+With ``--teacher teacher.json`` the labels are replaced by that teacher table's
+(:mod:`~bvr_nodes.training.teacher_table`) before the fit: every row of a teacher's dataset
+(the key needs its ``inside_r_ne`` column), or, for a ``bvr-make-dataset`` dataset, the rows of
+the keys a table keyed on what the network sees decides. A subset of a learnt teacher's
+overrides, fitted this way, is how each override is tried on its own.
 
 Usage: ``bvr-train-tactics [--dataset out/tactics_dataset] [--out bvr_nodes/models/tactics]
 [--prior backoff] [--seed 0] [--teacher teacher.json]``
@@ -54,6 +57,13 @@ from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, load_maneuver_confi
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 from bvr_nodes.models import model_path
 from bvr_nodes.training.dataset import read_rows
+from bvr_nodes.training.teacher_table import (
+    load_teacher,
+    parent_key,
+    parent_overrides,
+    row_key,
+    teacher_label,
+)
 
 Hard = dict[str, str | None]
 Soft = dict[str, dict[str, float]]
@@ -175,8 +185,9 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
           teacher: Mapping[str, str] | None = None) -> dict[str, Any]:
     """Fit on the train split, evaluate on the test split, save; returns the metadata.
     ``teacher``: relabel every row with this teacher table (key → maneuver where it differs
-    from the expert, :func:`~bvr_nodes.training.improve_tactics.load_teacher`) before the fit;
-    the dataset must be a ``bvr-improve-tactics`` one (its rows carry ``inside_r_ne``).
+    from the expert, :func:`~bvr_nodes.training.teacher_table.load_teacher`) before the fit:
+    every row of a teacher's dataset (its rows carry ``inside_r_ne``), else the rows of the keys
+    of a teacher keyed on what the network sees.
     ``maneuvers``: :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys the network
     is to be flown with (metadata ``maneuvers``, read by the Tactician); ``None``: as the
     dataset's labels were flown (its sidecar's ``tactics.maneuver_config``), else the
@@ -193,26 +204,19 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
     except (OSError, ValueError) as exc:
         raise ConfigError(f"--dataset: {exc}") from exc
     if teacher is not None:
-        from bvr_nodes.training.improve_tactics import (
-            parent_key,
-            parent_overrides,
-            row_key,
-            teacher_label,
-        )
-
         if not rows or "inside_r_ne" in rows[0]:
             for r in rows:
                 r["expert_maneuver"] = teacher_label(teacher, row_key(r))
         else:
             # A bvr-make-dataset dataset (expert labels, no R_ne flag): a teacher keyed on what
-            # the network sees (both flag values alike, as bvr-policy-teacher writes) relabels
+            # the network sees (both flag values alike, as the policy teacher writes) relabels
             # the rows of its keys; the other rows keep their labels.
             by_parent = parent_overrides(teacher)
             if by_parent is None:
                 raise ConfigError(f"--teacher: {dataset_dir} has no inside_r_ne column, and the "
                                   "teacher decides some key differently inside and outside R_ne, "
-                                  "so its rows' labels are unknown (bvr-improve-tactics writes "
-                                  "the column, bvr-make-dataset does not)")
+                                  "so its rows' labels are unknown (a teacher's dataset has "
+                                  "the column, bvr-make-dataset's has not)")
             for r in rows:
                 key = parent_key(row_key({**r, "inside_r_ne": "0"}))
                 if key in by_parent:
@@ -313,9 +317,8 @@ def main(argv: list[str] | None = None) -> int:
                     "metadata, as tactics_node's maneuver_config; default: as the dataset's "
                     "labels were flown, else the library defaults)")
     ap.add_argument("--teacher", default=None, metavar="JSON",
-                    help="relabel the rows with this teacher table (a bvr-improve-tactics "
-                    "teacher.json, or a subset of one) before the fit; needs a "
-                    "bvr-improve-tactics dataset")
+                    help="relabel the rows with this teacher table (a teacher.json, "
+                    "bvr_nodes.training.teacher_table, or a subset of one) before the fit")
     args = ap.parse_args(argv)
     command = " ".join(["bvr-train-tactics", *(sys.argv[1:] if argv is None else argv)])
     try:
@@ -330,8 +333,6 @@ def main(argv: list[str] | None = None) -> int:
                 raise ConfigError(f"--maneuver-config: {exc}") from exc
         teacher = None
         if args.teacher is not None:
-            from bvr_nodes.training.improve_tactics import load_teacher
-
             teacher = load_teacher(args.teacher)
         meta = train(args.dataset, args.out, prior, args.seed, command,
                      disengage_when_empty=args.disengage_when_empty,

@@ -47,8 +47,8 @@ plain expert (``ignore``, the default and the ``expert`` seat) flies the table a
 | ``shoot_support_defend`` | after rule 4 (own shot and its support first): tail_escape | shoot first, support the shot, then defend: the belief turns on about where the opponent's R_max begins, before own fire zone, so the variants above never fire at an opponent that holds us in its radar |
 
 S_A and S_V are left out on purpose: these are the hand rules of a pilot who does not weigh
-aspect (S_A, the angle advantage) or a speed difference, the baseline the learned teacher
-(:mod:`bvr_nodes.training.improve_tactics`) has to beat. They stay in the
+aspect (S_A, the angle advantage) or a speed difference, the baseline the learned teachers
+(``experiments/teachers/``) have to beat. They stay in the
 network as evidence (the paper's topology), where the fit learns that they do not matter.
 An unknown S_D with a track counts as far (rule 5): a missing range must not look like a shot.
 """

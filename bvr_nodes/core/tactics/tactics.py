@@ -168,7 +168,7 @@ class Tactician:
     | doctrine_config | :class:`~bvr_nodes.core.tactics.doctrines.DoctrineConfig` defaults | doctrines and the disengage: operational area, memory |
     | keep_in_area | ``None`` | ``bayes`` / ``expert``: bend every heading away from the operational area's boundary as the doctrines do (:func:`~bvr_nodes.core.tactics.doctrines.keep_in`); ``None``: as the network's metadata says (``keep_in_area``), else off |
     | expert_threat | ``ignore`` | ``expert``: how the hand rules read the threat parent T (:data:`~bvr_nodes.core.tactics.expert.THREAT_VARIANTS`) |
-    | disengage_when_empty | ``None`` | ``bayes`` / ``expert``: disengage when out of missiles (module docstring); ``None``: as the network's metadata says (a network learnt with the disengage, :mod:`bvr_nodes.training.improve_tactics`, flies with it), else off; the doctrines always do |
+    | disengage_when_empty | ``None`` | ``bayes`` / ``expert``: disengage when out of missiles (module docstring); ``None``: as the network's metadata says (``bvr-train-tactics --disengage-when-empty`` records it; the shipped network flies with it), else off; the doctrines always do |
 
     A wrong policy, a missing network or an out-of-range value raises ``ValueError`` naming
     the argument.

@@ -1,4 +1,4 @@
-"""``bvr-improve-tactics``: a tactic teacher stronger than the hand rules, learnt from outcomes.
+"""``experiments.teachers.improve_tactics``: a tactic teacher stronger than the hand rules, learnt from outcomes.
 
 The expert rules (:mod:`~bvr_nodes.core.tactics.expert`) label the first dataset; a network
 fitted to them can only copy them. This command improves the *teacher* by outcome-driven
@@ -35,7 +35,7 @@ Outputs (``--out DIR``):
 | ``teacher.json`` | the final teacher table: key → maneuver, where it differs from the expert |
 | ``dataset/dataset.csv``, ``dataset/dataset.json`` | the final dataset in ``bvr-make-dataset``'s format, label column ``expert_maneuver`` = the teacher's label; fit the shipped network from it with ``bvr-train-tactics --dataset DIR/dataset`` |
 
-Usage: ``bvr-improve-tactics [--start bvr_nodes/models/tactics.bif] [--iterations 3]
+Usage: ``.venv/bin/python -m experiments.teachers.improve_tactics [--start bvr_nodes/models/tactics.bif] [--iterations 3]
 [--rounds 300] [--workers 2] [--ray ADDRESS] [--out runs/improve_tactics]``
 """
 
@@ -66,7 +66,7 @@ from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.sensing.situation import Situation
 from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.core.simulation.runner import TacticalPilot, make_controller, run_engagement
-from bvr_nodes.core.tactics import doctrines, expert
+from bvr_nodes.core.tactics import doctrines
 from bvr_nodes.core.tactics.doctrines import DoctrineConfig, keep_in_radius_m
 from bvr_nodes.core.tactics.maneuvers import MANEUVERS, Maneuver
 from bvr_nodes.core.tactics.tactic_tables import TacticTables, is_network_file
@@ -74,6 +74,15 @@ from bvr_nodes.core.tactics.tactics import NS_PER_S, Decision, Tactician
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.training import dataset as ds
 from bvr_nodes.training.parallel import map_jobs, single_thread_torch
+from bvr_nodes.training.teacher_table import (  # the key and the table, shared with bvr-train-tactics
+    expert_label,
+    inside_no_escape,
+    parent_key,
+    row_key,
+    save_teacher,
+    teacher_key,
+    teacher_label,
+)
 
 TRAIN_OPPONENTS: tuple[str, ...] = ("expert", "aggressive", "self")
 HOLDOUT_OPPONENTS: tuple[str, ...] = ("disciplined", "defensive")
@@ -81,48 +90,6 @@ OPPONENTS: tuple[str, ...] = ("expert", "self", *doctrines.DOCTRINES)
 #: Extra column of the teacher's dataset: the key feature the network does not see.
 EXTRA_COLUMNS: tuple[str, ...] = ("inside_r_ne", "return")
 
-
-# --------------------------------------------------------------------------- teacher key
-
-def inside_no_escape(situation: Situation) -> bool:
-    """Track inside own R_ne now (the launch-zone table, own altitude and speed, its aspect)."""
-    _r_max, r_ne = doctrines.shot_ranges_m(situation)
-    return bool(math.isfinite(r_ne) and situation.delta_d_m <= r_ne)
-
-
-def teacher_key(states: Mapping[str, str | None], inside_r_ne: bool) -> str:
-    """``S_A|S_H|S_V|S_D|W|S|G|F|L|C|E``: the ten hard states (empty = unknown) and E = 1
-    inside R_ne."""
-    return "|".join([*(states.get(v) or "" for v in fuzzy.VARIABLES), "1" if inside_r_ne else "0"])
-
-
-def parent_key(key: str) -> str:
-    """The ten hard states of a teacher key, without the R_ne flag: what the network sees,
-    so a teacher table keyed this way is one the network can represent exactly."""
-    return key.rsplit("|", 1)[0]
-
-
-def expand_key(key: str, flagged: bool = True) -> list[str]:
-    """``key`` in the current layout: as it is, or, for a key of the paper's nine states
-    (written before the contact parent C existed, e.g. by sessions 5–12), the two keys it
-    stands for, C = Y and C = N (the teacher that wrote it did not see C). ``flagged``: the
-    key ends in the R_ne flag (a teacher key) rather than being a parent key."""
-    parts = key.split("|")
-    if len(parts) != len(fuzzy.PAPER_VARIABLES) + int(flagged):
-        return [key]
-    head, tail = parts[:len(fuzzy.PAPER_VARIABLES)], parts[len(fuzzy.PAPER_VARIABLES):]
-    return ["|".join([*head, c, *tail]) for c in fuzzy.BINARY_STATES]
-
-
-def key_states(key: str) -> dict[str, str | None]:
-    """The ten hard states of a teacher key (``None`` = unknown)."""
-    parts = key.split("|")
-    return {v: (parts[i] or None) for i, v in enumerate(fuzzy.VARIABLES)}
-
-
-def expert_label(key: str) -> str:
-    """T₀: the expert's maneuver for a key (it ignores the R_ne flag)."""
-    return expert.maneuver_from_states(key_states(key)).value
 
 
 # --------------------------------------------------------------------------- exploring seat
@@ -356,70 +323,6 @@ def improve_teacher(teacher: Mapping[str, str], stats: Mapping[str, Mapping[str,
     return {k: v for k, v in new.items() if v != expert_label(k)}, changes
 
 
-def teacher_label(teacher: Mapping[str, str], key: str) -> str:
-    """T(key): the learned override, else the expert."""
-    return teacher.get(key, expert_label(key))
-
-
-def parent_overrides(teacher: Mapping[str, str]) -> dict[str, str] | None:
-    """The overrides by parent key (the ten states the network sees), or ``None`` where a
-    key's maneuver depends on the R_ne flag (both flag values must be overridden alike)."""
-    out: dict[str, str] = {}
-    for key in teacher:
-        parent = parent_key(key)
-        both = {teacher_label(teacher, f"{parent}|{e}") for e in "01"}
-        if len(both) != 1:
-            return None
-        out[parent] = both.pop()
-    return out
-
-
-TEACHER_FORMAT = "bvr_nodes.tactic_teacher"
-
-
-def load_teacher(path: str | os.PathLike) -> dict[str, str]:
-    """The overrides of a ``teacher.json`` (key → maneuver where it differs from the expert).
-
-    Raises :class:`ConfigError` naming the file and the entry for anything that is not a
-    teacher table: another format, a key without the ten ``|``-separated fields, a state that
-    is not one of its variable's, a maneuver that is not one of the six.
-    """
-    try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"teacher {path}: cannot read: {exc}") from exc
-    if not isinstance(doc, dict) or doc.get("format") != TEACHER_FORMAT:
-        raise ConfigError(f"teacher {path}: not a {TEACHER_FORMAT} file (format "
-                          f"{doc.get('format') if isinstance(doc, dict) else None!r})")
-    overrides = doc.get("overrides")
-    if not isinstance(overrides, dict):
-        raise ConfigError(f"teacher {path}: 'overrides' must be a mapping key → maneuver")
-    names = {m.value for m in MANEUVERS}
-    expanded: dict[str, str] = {}
-    for key, m in overrides.items():
-        expanded.update(dict.fromkeys(expand_key(str(key)), m))
-    for key, m in expanded.items():
-        parts = str(key).split("|")
-        if len(parts) != len(fuzzy.VARIABLES) + 1 or parts[-1] not in ("0", "1"):
-            raise ConfigError(f"teacher {path}: key {key!r} is not S_A|S_H|S_V|S_D|W|S|G|F|L|C|E "
-                              "(E = 0 or 1; a key without C stands for both of its values)")
-        for v, state in zip(fuzzy.VARIABLES, parts):
-            if state and state not in fuzzy.STATES[v]:
-                raise ConfigError(f"teacher {path}: key {key!r}: {v} = {state!r} is not one of "
-                                  f"{fuzzy.STATES[v]}")
-        if m not in names:
-            raise ConfigError(f"teacher {path}: key {key!r}: {m!r} is not a maneuver "
-                              f"({sorted(names)})")
-    return {str(k): str(v) for k, v in expanded.items()}
-
-
-def save_teacher(path: str | os.PathLike, teacher: Mapping[str, str]) -> None:
-    """Write ``teacher`` (key → maneuver where it differs from the expert) as a
-    ``teacher.json`` that :func:`load_teacher` reads."""
-    Path(path).write_text(json.dumps(
-        {"format": TEACHER_FORMAT, "key": [*fuzzy.VARIABLES, "E (inside R_ne)"],
-         "overrides": dict(sorted(teacher.items()))}, indent=1) + "\n", encoding="utf-8")
-
 
 def check_ranges(checks: Sequence[tuple[str, float, float, float]]) -> None:
     """:class:`ConfigError` for the first ``(flag, value, low, high)`` out of its range."""
@@ -469,12 +372,6 @@ def teacher_inputs(start: str, seats: Sequence[str], fit_dataset: str | None,
         raise ConfigError(f"--start: {exc}") from exc
     return actor_model or default_actor_path(), base, flies
 
-
-def row_key(row: Mapping[str, str]) -> str:
-    """The teacher key of a dataset row written by :func:`write_dataset` (it has
-    ``inside_r_ne``)."""
-    return teacher_key({v: (row.get(v) or None) for v in fuzzy.VARIABLES},
-                       row["inside_r_ne"] == "1")
 
 
 # --------------------------------------------------------------------------- dataset
@@ -690,7 +587,7 @@ def improve(out: str | Path, start: str, iterations: int = 3, rounds: int = 300,
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="bvr-improve-tactics", description=__doc__.split("\n")[0],
+    p = argparse.ArgumentParser(prog="experiments.teachers.improve_tactics", description=__doc__.split("\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--start", default=model_path("tactics.bif"),
                    help="network N0 the learner starts from (fitted to the expert dataset)")
@@ -738,7 +635,7 @@ def add_teacher_arguments(p: argparse.ArgumentParser, opponents: Sequence[str],
     p.add_argument("--holdout", default=",".join(HOLDOUT_OPPONENTS),
                    help="opponents of the test split's rounds")
     p.add_argument("--fit-dataset", default=None, metavar="DIR",
-                   help="fit the network on this bvr-improve-tactics dataset, relabelled by "
+                   help="fit the network on this improve_tactics dataset, relabelled by "
                    f"the teacher (default: {own_rounds})")
 
 
@@ -756,7 +653,7 @@ def run_command(prog: str, run: Callable[[], dict[str, Any]]) -> dict[str, Any] 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    summary = run_command("bvr-improve-tactics", lambda: improve(
+    summary = run_command("experiments.teachers.improve_tactics", lambda: improve(
         args.out, args.start, iterations=args.iterations, rounds=args.rounds,
         holdout_rounds=args.holdout_rounds,
         opponents=[o for o in args.opponents.split(",") if o],
@@ -765,7 +662,7 @@ def main(argv: list[str] | None = None) -> int:
         min_rounds=args.min_rounds, z=args.z, seed=args.seed, workers=args.workers,
         ray=args.ray, max_time_s=args.max_time_s, scenario=args.scenario,
         actor_model=args.actor_model, progress=not args.no_progress,
-        command="bvr-improve-tactics " + " ".join(sys.argv[1:] if argv is None else argv)))
+        command="python -m experiments.teachers.improve_tactics " + " ".join(sys.argv[1:] if argv is None else argv)))
     if summary is None:
         return 2
     print(json.dumps({k: summary[k] for k in ("iterations", "holdout_record", "wall_time_s")},

@@ -11,9 +11,10 @@ from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.tactics.tactic_tables import TacticTables, is_network_file
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.nodes import share_path
-from bvr_nodes.training import improve_tactics as it
-from bvr_nodes.training import policy_teacher as pt
+from bvr_nodes.training import teacher_table as tt
 from bvr_nodes.training.dataset import read_rows
+from experiments.teachers import improve_tactics as it
+from experiments.teachers import policy_teacher as pt
 
 pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
@@ -60,7 +61,7 @@ def test_the_teacher_is_written_for_both_values_of_the_rne_flag():
     assert pt.label({NEAR: "climbing_expansion"}, NEAR) == "climbing_expansion"
     full = pt.full_keys({NEAR: "climbing_expansion"})
     assert full == {f"{NEAR}|0": "climbing_expansion", f"{NEAR}|1": "climbing_expansion"}
-    assert it.teacher_label(full, f"{NEAR}|1") == "climbing_expansion"
+    assert tt.teacher_label(full, f"{NEAR}|1") == "climbing_expansion"
 
 
 def test_the_network_check_keeps_self_on_the_start_network():
@@ -79,13 +80,13 @@ def test_an_override_decides_its_key_and_leaves_a_round_that_never_met_it_alone(
     job = it.RoundJob(0, 7, "red", "expert", model_path("tactics.bif"), 0.0, 10.0, scenario,
                       60.0, default_actor_path())
     base = it.play(job)
-    assert base["keys_seen"] and all(it.parent_key(k) in base["keys_seen"]
+    assert base["keys_seen"] and all(tt.parent_key(k) in base["keys_seen"]
                                      for k, *_ in base["samples"])
     # The key the learner spends most time in, decided by another maneuver.
     key = max(pt.time_in_unwon([{**base, "verdict": "draw"}]).items(), key=lambda kv: kv[1])[0]
     other = next(m for m in ("tail_escape", "directional_attack") if m != pt.label({}, key))
     changed = it.play(dataclasses.replace(job, overrides=((key, other),)))
-    flown = [m for k, m, *_ in changed["samples"] if it.parent_key(k) == key]
+    flown = [m for k, m, *_ in changed["samples"] if tt.parent_key(k) == key]
     assert flown and set(flown) == {other}
     # A key the round never met: the same round, sample for sample.
     unmet = "N|P|N|L|Y|Y|Y|N|Y|Y"
@@ -129,11 +130,11 @@ def test_one_short_run_end_to_end(tmp_path, capsys):
     assert summary["settings"]["worst_z"] == -10.0
     assert all(set(c["by_opponent"]) == {"expert"} for c in report[0]["candidates"])
     assert "### Iteration 0" in (out / "report.md").read_text()
-    teacher = it.load_teacher(out / "teacher.json")
+    teacher = tt.load_teacher(out / "teacher.json")
     assert len(teacher) == 2 * len(summary["teacher"])
     rows = read_rows(out / "dataset" / "dataset.csv")
     assert {r["split"] for r in rows} == {"train", "test"}
-    assert all(r["expert_maneuver"] == it.teacher_label(teacher, it.row_key(r)) for r in rows)
+    assert all(r["expert_maneuver"] == tt.teacher_label(teacher, tt.row_key(r)) for r in rows)
     assert TacticTables.load(out / "network.bif").metadata["dataset"]["labeller"] == "outcome_teacher"
     check = summary["network_check"]
     assert check["rounds"] == 8 and 0 <= check["rounds_with_the_teachers_outcome"] <= 8

@@ -1,8 +1,8 @@
-"""``bvr-policy-teacher``: a tactic teacher that keeps a change only if the whole policy wins more.
+"""``experiments.teachers.policy_teacher``: a tactic teacher that keeps a change only if the whole policy wins more.
 
 The two earlier teachers score a *single deviation*: the outcome teacher
-(``bvr-improve-tactics``) by returns across different rounds, the rollout teacher
-(``bvr-rollout-teacher``) by a forced branch in the same round. The rollout teacher's runs measured why neither
+(``improve_tactics``) by returns across different rounds, the rollout teacher
+(``rollout_teacher``) by a forced branch in the same round. The rollout teacher's runs measured why neither
 paid: a key's situations are aliased (the ten fuzzy states are not the whole state), so a
 deviation that helps once changes where a policy that takes it *every time* goes (the rollout
 override made the AI spend 0.69 of its time in the key instead of 0.13 and lose the round).
@@ -37,13 +37,13 @@ against. ``--worst-z`` also requires a candidate not to be worse against any one
 can hide a loss against the opponent it does not suit (a best response to the
 training seats that lost to a held-out doctrine).
 
-Outputs (``--out DIR``): ``teacher.json`` (the ``bvr-improve-tactics`` format, both values of
+Outputs (``--out DIR``): ``teacher.json`` (the ``improve_tactics`` format, both values of
 the R_ne flag per override, so ``bvr-train-tactics --teacher`` reads it), ``report.json`` (per
 iteration the candidates, Δ, standard errors, rounds flown, what was kept, records),
 ``dataset/``, ``network.*``, ``network_check`` records in ``summary.json``, and every round
 (``rounds/*.json.gz``: a rerun with the same settings reads them back and resumes).
 
-Usage: ``bvr-policy-teacher [--games 50] [--keys 3] [--iterations 3] [--workers 2]
+Usage: ``.venv/bin/python -m experiments.teachers.policy_teacher [--games 50] [--keys 3] [--iterations 3] [--workers 2]
 [--out runs/policy_teacher]``
 """
 
@@ -65,7 +65,8 @@ import numpy as np
 from bvr_nodes.core.common.config import ConfigError
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 from bvr_nodes.models import model_path
-from bvr_nodes.training import improve_tactics as it
+from bvr_nodes.training import teacher_table as tt
+from experiments.teachers import improve_tactics as it
 
 TRAIN_OPPONENTS: tuple[str, ...] = ("expert", "aggressive")
 
@@ -94,7 +95,7 @@ def time_in_unwon(results: Sequence[Mapping[str, Any]]) -> dict[str, float]:
     for r in results:
         if r["verdict"] != "win":
             for key, *_rest in r["samples"]:
-                out[it.parent_key(key)] += 1.0
+                out[tt.parent_key(key)] += 1.0
     return dict(out)
 
 
@@ -148,11 +149,11 @@ def worst_z_of(by_opponent: Mapping[str, Paired]) -> float:
 
 def label(teacher: Mapping[str, str], key: str) -> str:
     """The maneuver of parent ``key`` under ``teacher`` (else the expert's)."""
-    return teacher.get(key) or it.expert_label(key + "|0")
+    return teacher.get(key) or tt.expert_label(key + "|0")
 
 
 def full_keys(teacher: Mapping[str, str]) -> dict[str, str]:
-    """The teacher on ``bvr-improve-tactics``' keys: both values of the R_ne flag."""
+    """The teacher on ``improve_tactics``' keys: both values of the R_ne flag."""
     return {f"{k}|{e}": m for k, m in teacher.items() for e in ("0", "1")}
 
 
@@ -343,10 +344,10 @@ def search(out: str | Path, start: str, games: int = 50, seed: int = 600,
                               base_scenario, max_time_s, actor_model)
     held = fly("holdout", with_teacher(ov_jobs, teacher))
     full = full_keys(teacher)
-    it.save_teacher(out / "teacher.json", full)
+    tt.save_teacher(out / "teacher.json", full)
     summary: dict[str, Any] = {
         "settings": settings, "start_record": start_record,
-        "teacher": [{"key": k, "expert": it.expert_label(k + "|0"), "teacher": m}
+        "teacher": [{"key": k, "expert": tt.expert_label(k + "|0"), "teacher": m}
                     for k, m in sorted(teacher.items())],
         "final_record": {"selection": record_of(sel), "confirmation": record_of(conf)},
         "holdout_record": record_of(held)}
@@ -369,7 +370,7 @@ def search(out: str | Path, start: str, games: int = 50, seed: int = 600,
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="bvr-policy-teacher", description=__doc__.split("\n")[0],
+    p = argparse.ArgumentParser(prog="experiments.teachers.policy_teacher", description=__doc__.split("\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--start", default=model_path("tactics.bif"),
                    help="the learner's network (fitted to the expert dataset)")
@@ -399,7 +400,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    summary = it.run_command("bvr-policy-teacher", lambda: search(
+    summary = it.run_command("experiments.teachers.policy_teacher", lambda: search(
         args.out, args.start, games=args.games, seed=args.seed, confirm_seed=args.confirm_seed,
         keys=args.keys, iterations=args.iterations, z=args.z, z_confirm=args.z_confirm,
         confirm_tries=args.confirm_tries, worst_z=args.worst_z,
@@ -409,7 +410,7 @@ def main(argv: list[str] | None = None) -> int:
         workers=args.workers, ray=args.ray, max_time_s=args.max_time_s,
         scenario=args.scenario, actor_model=args.actor_model, progress=not args.no_progress,
         fit_dataset=args.fit_dataset,
-        command="bvr-policy-teacher " + " ".join(sys.argv[1:] if argv is None else argv)))
+        command="python -m experiments.teachers.policy_teacher " + " ".join(sys.argv[1:] if argv is None else argv)))
     if summary is None:
         return 2
     print(json.dumps({k: summary[k] for k in ("start_record", "teacher", "final_record",

@@ -1,6 +1,6 @@
-"""``bvr-rollout-teacher``: a tactic teacher from simulated lookahead, and the network fitted to it.
+"""``experiments.teachers.rollout_teacher``: a tactic teacher from simulated lookahead, and the network fitted to it.
 
-The outcome teacher of ``bvr-improve-tactics`` compares maneuvers across *different* rounds
+The outcome teacher of ``improve_tactics`` compares maneuvers across *different* rounds
 (whatever else happened in them), so its Q values are noisy and confounded; in sessions 5–8
 its changes did not pay in paired tournaments. This teacher compares them in the *same*
 situation. The in-process runner is deterministic, so a round flown again is the same round
@@ -19,19 +19,19 @@ each other maneuver, forced for ``--hold-s``, and the outcomes are compared pair
 The base rounds see only the configurations the learner meets greedily: 160 rounds (54,009
 rows) left 670 of the 1,728 full configurations to the prior, and the network fitted on them
 flew worse than its start (results/teachers). ``--fit-dataset DIR`` fits on a larger
-``bvr-improve-tactics`` dataset of the same learner instead (its exploration covers more),
+``improve_tactics`` dataset of the same learner instead (its exploration covers more),
 relabelled by T as ``bvr-train-tactics --teacher`` does; the rollout's own dataset is still
 written.
 
-The key is :func:`~bvr_nodes.training.improve_tactics.teacher_key`'s (the ten hard states and
+The key is :func:`~bvr_nodes.training.teacher_table.teacher_key`'s (the ten hard states and
 whether the track is inside R_ne). Outputs (``--out DIR``): ``teacher.json`` (the
-``bvr-improve-tactics`` format, so ``bvr-train-tactics --teacher`` reads it),
+``improve_tactics`` format, so ``bvr-train-tactics --teacher`` reads it),
 ``advantages.json`` (per key and maneuver: mean A, its standard error, points), ``dataset/``,
 ``network.*``, ``summary.json``, and the rounds (``base_rounds.json.gz``,
 ``branch_rounds.json.gz``, ``holdout_rounds.json.gz``: a rerun with the same settings reads
 them back).
 
-Usage: ``bvr-rollout-teacher [--rounds 160] [--points 4] [--hold-s 10] [--horizon-s 180]
+Usage: ``.venv/bin/python -m experiments.teachers.rollout_teacher [--rounds 160] [--points 4] [--hold-s 10] [--horizon-s 180]
 [--workers 2] [--out runs/rollout_teacher]``
 """
 
@@ -52,7 +52,8 @@ import numpy as np
 
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 from bvr_nodes.models import model_path
-from bvr_nodes.training import improve_tactics as it
+from bvr_nodes.training import teacher_table as tt
+from experiments.teachers import improve_tactics as it
 
 TRAIN_OPPONENTS: tuple[str, ...] = ("expert", "aggressive")
 
@@ -77,7 +78,7 @@ def decision_points(results: Sequence[Mapping[str, Any]], points: int, seed: int
     out = []
     for i, r in enumerate(results):
         ok = [(t, key, m) for key, m, t, exploring, _row in r["samples"]
-              if not exploring and m == it.expert_label(key) and t + hold_s < max_time_s]
+              if not exploring and m == tt.expert_label(key) and t + hold_s < max_time_s]
         for j in sorted(rng.choice(len(ok), size=min(points, len(ok)), replace=False)):
             t, key, m = ok[int(j)]
             out.append((i, float(t), key, m))
@@ -187,7 +188,7 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
                "holdout_record": it.record(held), "points": len(pts),
                "branches": len(branch_jobs), "keys_tried": len(adv),
                "teacher_overrides": len(teacher),
-               "overrides": [{"key": k, "expert": it.expert_label(k), "teacher": m,
+               "overrides": [{"key": k, "expert": tt.expert_label(k), "teacher": m,
                               "advantage": dataclasses.asdict(adv[k][m])}
                              for k, m in sorted(teacher.items())],
                "wall_time_s": round(time.perf_counter() - t0, 1)}
@@ -195,7 +196,7 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
                      {"settings": settings, "summary": summary}, flies)
     train(out / "dataset" if fit_dataset is None else fit_dataset, out / "network",
           command=command, teacher=None if fit_dataset is None else teacher)
-    it.save_teacher(out / "teacher.json", teacher)
+    tt.save_teacher(out / "teacher.json", teacher)
     (out / "advantages.json").write_text(json.dumps(
         {k: {m: dataclasses.asdict(a) for m, a in sorted(by_m.items())}
          for k, by_m in sorted(adv.items())}, indent=1) + "\n", encoding="utf-8")
@@ -205,7 +206,7 @@ def rollout(out: str | Path, start: str, rounds: int = 160, points: int = 4,
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="bvr-rollout-teacher", description=__doc__.split("\n")[0],
+    p = argparse.ArgumentParser(prog="experiments.teachers.rollout_teacher", description=__doc__.split("\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--start", default=model_path("tactics.bif"),
                    help="the learner's network (fitted to the expert dataset)")
@@ -229,7 +230,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    summary = it.run_command("bvr-rollout-teacher", lambda: rollout(
+    summary = it.run_command("experiments.teachers.rollout_teacher", lambda: rollout(
         args.out, args.start, rounds=args.rounds, points=args.points, hold_s=args.hold_s,
         horizon_s=args.horizon_s, half_life_s=args.half_life_s, miss_cost=args.miss_cost,
         min_points=args.min_points, z=args.z,
@@ -239,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
         ray=args.ray, max_time_s=args.max_time_s, scenario=args.scenario,
         actor_model=args.actor_model, progress=not args.no_progress,
         fit_dataset=args.fit_dataset,
-        command="bvr-rollout-teacher " + " ".join(sys.argv[1:] if argv is None else argv)))
+        command="python -m experiments.teachers.rollout_teacher " + " ".join(sys.argv[1:] if argv is None else argv)))
     if summary is None:
         return 2
     print(json.dumps({k: summary[k] for k in ("base_record", "holdout_record", "points",

@@ -12,13 +12,14 @@ from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.nodes import share_path
-from bvr_nodes.training import improve_tactics as it
-from bvr_nodes.training import rollout_teacher as rt
+from bvr_nodes.training import teacher_table as tt
 from bvr_nodes.training.dataset import read_rows
+from experiments.teachers import improve_tactics as it
+from experiments.teachers import rollout_teacher as rt
 
 pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
-LAUNCH = it.teacher_key({"S_A": "Z", "S_H": "Z", "S_V": "Z", "S_D": "S", "W": "N", "S": "Y",
+LAUNCH = tt.teacher_key({"S_A": "Z", "S_H": "Z", "S_V": "Z", "S_D": "S", "W": "N", "S": "Y",
                          "G": "N", "F": "Y", "L": "Y"}, False)
 
 
@@ -84,11 +85,11 @@ def test_one_short_run_end_to_end(tmp_path, capsys):
                     "--workers", "1", "--out", str(out), "--no-progress"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["points"] == 2 and summary["branches"] == 10
-    teacher = it.load_teacher(out / "teacher.json")
+    teacher = tt.load_teacher(out / "teacher.json")
     assert len(teacher) == summary["teacher_overrides"]
     rows = read_rows(out / "dataset" / "dataset.csv")
     assert {r["split"] for r in rows} == {"train", "test"}
-    assert all(r["expert_maneuver"] == it.teacher_label(teacher, it.row_key(r)) for r in rows)
+    assert all(r["expert_maneuver"] == tt.teacher_label(teacher, tt.row_key(r)) for r in rows)
     assert TacticTables.load(out / "network.bif").metadata["dataset"]["labeller"] == "outcome_teacher"
     # Again from the cached rounds, the network fitted on another dataset relabelled by T.
     other = tmp_path / "other"

@@ -1,0 +1,1 @@
+"""The research tactic teachers (superseded; none produced the shipped network): experiments/README.md."""

@@ -44,8 +44,8 @@ from bvr_nodes.core.simulation.world import World
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.models import default_actor_path, model_path
-from bvr_nodes.nodes import share_path
 from bvr_nodes.orchestrator import deterministic_events
+from bvr_nodes.paths import share_path
 
 TARGETS = {"graph_rtf": 50.0, "runner_rtf": 300.0, "startup_s": 10.0, "rss_mib": 1536.0}
 

@@ -46,7 +46,7 @@ from bvr_nodes.core.simulation.world import World
 from bvr_nodes.core.tactics import bayes, expert
 from bvr_nodes.core.tactics.tactics import POLICIES, Tactician
 from bvr_nodes.models import default_actor_path, model_path
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 TARGET_RTF = 300.0
 

@@ -21,7 +21,7 @@ from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.core.simulation.runner import run_engagement
 from bvr_nodes.models import default_actor_path
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 HOLD_S = 30.0
 

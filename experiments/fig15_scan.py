@@ -22,7 +22,7 @@ from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.simulation.runner import run_engagement
 from bvr_nodes.core.tactics.maneuvers import Maneuver
 from bvr_nodes.models import model_path
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 PHASES = ("breakthrough at start", "search", "climbing", "launch", "offset guidance",
           "tail escape", "kill", "breakthrough after kill")

@@ -20,8 +20,8 @@ from bvr_nodes.analysis.tournament import Settings, make_pilot
 from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.simulation.geometry import random_scenario
 from bvr_nodes.core.simulation.runner import run_engagement
-from bvr_nodes.nodes import share_path
 from bvr_nodes.orchestrator import deterministic_events
+from bvr_nodes.paths import share_path
 
 
 def main() -> int:

@@ -28,7 +28,7 @@ from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.sensing.fuzzy import hard_states
 from bvr_nodes.core.simulation.runner import TacticalPilot, run_engagement
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 from bvr_nodes.training.teacher_table import parent_key, teacher_key
 
 FAR_CO_ALTITUDE = "Z|Z|Z|L|N|Y|N|Y|N|Y"

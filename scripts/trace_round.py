@@ -22,7 +22,7 @@ from bvr_nodes.core.sensing.fuzzy import hard_states
 from bvr_nodes.core.sensing.sensors import line_of_sight_body
 from bvr_nodes.core.simulation.runner import TacticalPilot, run_engagement
 from bvr_nodes.core.tactics.maneuvers import load_maneuver_config
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 from bvr_nodes.training.teacher_table import inside_no_escape, teacher_key
 
 

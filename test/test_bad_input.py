@@ -294,7 +294,7 @@ def test_flight_plot_draws_a_wrapping_heading(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- bvr-engage start-up values
 
 def _scenario_with(tmp_path: Path, old: str, new: str, name: str) -> Path:
-    from bvr_nodes.nodes import share_path
+    from bvr_nodes.paths import share_path
 
     text = share_path("config", "scenario_default.yaml").read_text()
     assert old in text

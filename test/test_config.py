@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from bvr_nodes.core.common.config import ConfigError, Scenario, from_dict, load_scenario
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 pytestmark = pytest.mark.unit
 

@@ -20,7 +20,7 @@ from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.sensing import fuzzy
 from bvr_nodes.core.tactics import expert
 from bvr_nodes.core.tactics.bayes import TacticSelector
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 from bvr_nodes.training import dataset, train_tactics
 
 pytestmark = [pytest.mark.unit, pytest.mark.slow]

@@ -20,7 +20,7 @@ from bvr_nodes.core.sensing.situation import Situation
 from bvr_nodes.core.tactics import doctrine_family as fam
 from bvr_nodes.core.tactics.doctrines import make_doctrine
 from bvr_nodes.core.tactics.tactics import POLICIES, Tactician
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 pytestmark = [pytest.mark.unit, pytest.mark.slow]
 

@@ -24,7 +24,7 @@ from bvr_nodes.core.tactics import bayes, doctrines, expert
 from bvr_nodes.core.tactics.doctrines import DOCTRINES, DoctrineConfig
 from bvr_nodes.core.tactics.maneuvers import MANEUVERS, Maneuver
 from bvr_nodes.core.tactics.tactics import Tactician
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 pytestmark = pytest.mark.unit
 

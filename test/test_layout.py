@@ -15,10 +15,14 @@ PKG = Path(__file__).resolve().parents[1] / "bvr_nodes"
 ROS = {"rclpy", "rosidl_runtime_py", "builtin_interfaces", "std_msgs", "sensor_msgs", "nav_msgs",
        "geometry_msgs", "rosgraph_msgs", "visualization_msgs", "rcl_interfaces"}
 #: Layers, lowest first: a layer imports only layers before it (``models`` is data only,
-#: ``bag_repair`` reads and rebuilds rosbag2 files for the recorder and the report, ``live``
-#: builds what the live viewer nodes send and the ACMI lines the file export shares).
-LAYERS = ("models", "core", "bag_repair", "live", "nodes", "training", "analysis",
+#: ``paths`` finds the installed data and executables, ``bag_repair`` reads and rebuilds
+#: rosbag2 files for the recorder and the report, ``live`` builds what the live viewer nodes
+#: send and the ACMI lines the file export shares).
+LAYERS = ("models", "paths", "core", "bag_repair", "live", "nodes", "training", "analysis",
           "orchestrator")
+#: Layers that run without a ROS graph: they never import the node adapters or the
+#: orchestrator (the ROS-free helpers they share live in the layers below ``nodes``).
+OFFLINE = ("training", "analysis")
 
 
 def _imports(path: Path) -> list[str]:
@@ -79,3 +83,17 @@ def test_the_live_helpers_never_import_ros() -> None:
     for path in (PKG / "live").rglob("*.py"):
         for name in _imports(path):
             assert name.split(".")[0] not in ROS, f"{path}: imports {name}"
+
+
+def test_training_and_analysis_import_neither_nodes_nor_the_orchestrator() -> None:
+    for layer in OFFLINE:
+        for path in (PKG / layer).rglob("*.py"):
+            for name in _imports(path):
+                assert not name.startswith(("bvr_nodes.nodes", "bvr_nodes.orchestrator")), \
+                    f"{path} ({layer}) imports {name}"
+                assert name.split(".")[0] not in ROS, f"{path} ({layer}) imports {name}"
+
+
+def test_the_share_folder_lookup_imports_no_ros() -> None:
+    for name in _imports(PKG / "paths.py"):
+        assert name.split(".")[0] not in ROS and not name.startswith("bvr_nodes"), name

@@ -26,7 +26,7 @@ from bvr_nodes.core.tactics import bayes, expert
 from bvr_nodes.core.tactics.maneuvers import setpoint
 from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.core.weapons.engagement import ScriptedPilot
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 pytestmark = pytest.mark.unit
 

@@ -18,7 +18,7 @@ from bvr_nodes.core.tactics.bayes import TacticSelector
 from bvr_nodes.core.tactics.tactic_tables import STATES, VARIABLES, TacticTables, runtime_path
 from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.models import model_path
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 pytestmark = [pytest.mark.unit, pytest.mark.slow]
 

@@ -188,7 +188,7 @@ def test_the_shipped_network_flies_the_shipped_maneuver_config() -> None:
     flies it (the held shot, the ±20° weave, the track memory)."""
     from bvr_nodes.core.tactics.maneuvers import load_maneuver_config
     from bvr_nodes.models import model_path
-    from bvr_nodes.nodes import share_path
+    from bvr_nodes.paths import share_path
 
     shipped = load_maneuver_config(share_path("config", "tactics_ai.yaml"))
     tac = Tactician.from_network(model_path("tactics.bif"))

@@ -26,7 +26,7 @@ from bvr_nodes.core.simulation.world import World
 from bvr_nodes.core.tactics import expert
 from bvr_nodes.core.weapons.engagement import hold_command
 from bvr_nodes.models import default_actor_path
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 pytestmark = [pytest.mark.unit, pytest.mark.slow]
 

@@ -19,8 +19,8 @@ from bvr_nodes.analysis import tournament
 from bvr_nodes.analysis.tournament import Settings, schedule, wilson
 from bvr_nodes.core.common.config import Scenario, from_dict, load_scenario
 from bvr_nodes.core.simulation.geometry import random_scenario
-from bvr_nodes.nodes import share_path
 from bvr_nodes.orchestrator import round_scenario
+from bvr_nodes.paths import share_path
 
 pytestmark = [pytest.mark.unit, pytest.mark.slow]
 

@@ -16,7 +16,7 @@ from bvr_nodes.core.common.config import (
 )
 from bvr_nodes.core.flight.aircraft import AGENT_DT_S, FRAMES_PER_STEP, SIM_RATE_HZ, Command
 from bvr_nodes.core.simulation.world import World, limit_violation
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 
 pytestmark = pytest.mark.unit
 

@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("JSBSIM_DEBUG", "0")
     try:
         if not args.scenario:
-            from bvr_nodes.nodes import share_path  # the share-folder lookup; no rclpy import
+            from bvr_nodes.paths import share_path
 
             args.scenario = str(share_path("config", "scenario_default.yaml"))
         if not 0.2 <= args.seconds <= 36000.0:

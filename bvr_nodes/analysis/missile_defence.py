@@ -271,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers < 1:
         print(f"bvr-missile-defence: --workers: {args.workers} must be >= 1", file=sys.stderr)
         return 2
-    from bvr_nodes.nodes import share_path  # the package's config folder (no rclpy)
+    from bvr_nodes.paths import share_path
 
     try:
         base = load_scenario(args.scenario or share_path("config", "scenario_default.yaml"))

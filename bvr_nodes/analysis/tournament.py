@@ -413,7 +413,7 @@ def main(argv: list[str] | None = None) -> int:
     """Console script ``bvr-tournament`` (module docstring); ``bvr-tournament compare A SEAT_A
     B SEAT_B`` prints the paired effect between two runs on the same geometries
     (:func:`~bvr_nodes.analysis.tournament_tables.compare_main`)."""
-    from bvr_nodes.nodes import share_path  # the package's config folder (no rclpy)
+    from bvr_nodes.paths import share_path
 
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["compare"]:

@@ -21,7 +21,7 @@ from types import FrameType
 
 from bvr_nodes.core.common.config import ConfigError, load_scenario
 from bvr_nodes.models import default_actor_path, model_path
-from bvr_nodes.nodes import limits, share_path
+from bvr_nodes.nodes import limits
 from bvr_nodes.orchestrator.environment import DOMAIN_RANGE, domain_in_use
 from bvr_nodes.orchestrator.graph import (
     RED_SEAT,
@@ -34,6 +34,7 @@ from bvr_nodes.orchestrator.graph import (
 from bvr_nodes.orchestrator.round import Round
 from bvr_nodes.orchestrator.summary import _jsonable, markdown_table, summary_text, table5
 from bvr_nodes.orchestrator.supervise import os_error_text, write_atomic
+from bvr_nodes.paths import share_path
 
 
 def _default_out(blue: str, seed: int | None, red: str = RED_SEAT) -> Path:

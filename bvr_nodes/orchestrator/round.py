@@ -24,7 +24,6 @@ from typing import Any
 import yaml
 
 from bvr_nodes.core.common.config import ConfigError, load_scenario, load_yaml
-from bvr_nodes.nodes import executable, share_path
 from bvr_nodes.orchestrator.environment import FASTDDS_PROFILE, child_env, free_domain
 from bvr_nodes.orchestrator.graph import (
     SEAT_NODES,
@@ -61,6 +60,7 @@ from bvr_nodes.orchestrator.supervise import (
     wait_for_idle,
     write_atomic,
 )
+from bvr_nodes.paths import executable, share_path
 
 #: Shutdown escalation: wall s after the SIGINT at which stragglers get SIGTERM, then SIGKILL
 #: (a node with torch and pgmpy loaded needs 1-2 s to exit on a busy machine). ``stopped``
@@ -527,7 +527,7 @@ class Round:
 
 def live_help(pace: float) -> list[str]:
     """Where to connect to the live viewers (printed once the round runs)."""
-    from bvr_nodes.nodes import share_path
+    from bvr_nodes.paths import share_path
 
     try:
         layout = str(share_path("config", "foxglove_layout.json"))

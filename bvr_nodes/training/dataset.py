@@ -296,7 +296,7 @@ def make_dataset(out_dir: str | Path, engagements: int, seed: int = 0, controlle
         if not lo <= value <= hi:
             raise ConfigError(f"{flag}: {value} is out of range [{lo}, {hi}]")
     if scenario is None:
-        from bvr_nodes.nodes import share_path  # the share-folder lookup; imports no rclpy
+        from bvr_nodes.paths import share_path
 
         base = load_scenario(share_path("config", "scenario_default.yaml"))
         scenario = "config/scenario_default.yaml (package default)"

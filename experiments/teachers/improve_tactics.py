@@ -350,7 +350,7 @@ def check_seats(start: str, opponents: Sequence[str]) -> None:
 def load_base_scenario(scenario: str | None) -> Scenario:
     """The scenario the rounds' geometry is drawn around (``None``: the package's default)."""
     if scenario is None:
-        from bvr_nodes.nodes import share_path  # the share-folder lookup; imports no rclpy
+        from bvr_nodes.paths import share_path
 
         return load_scenario(share_path("config", "scenario_default.yaml"))
     return load_scenario(scenario)

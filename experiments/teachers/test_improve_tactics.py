@@ -100,7 +100,7 @@ def test_round_cache_is_keyed_on_the_scenario_content(tmp_path, monkeypatch):
 
     from bvr_nodes.core.common.config import load_scenario
     from bvr_nodes.models import default_actor_path
-    from bvr_nodes.nodes import share_path
+    from bvr_nodes.paths import share_path
 
     flown = []
     monkeypatch.setattr(it, "_fly", lambda jobs, *a: flown.append(len(jobs)) or [

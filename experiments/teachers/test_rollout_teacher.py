@@ -11,7 +11,7 @@ import pytest
 from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 from bvr_nodes.models import default_actor_path, model_path
-from bvr_nodes.nodes import share_path
+from bvr_nodes.paths import share_path
 from bvr_nodes.training import teacher_table as tt
 from bvr_nodes.training.dataset import read_rows
 from experiments.teachers import improve_tactics as it

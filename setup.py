@@ -23,7 +23,7 @@ TOOLS = {
     "bvr-acmi": "bvr_nodes.analysis.acmi:main",
     "bvr-engage": "bvr_nodes.orchestrator:main",
     "bvr-report": "bvr_nodes.analysis.report:main",
-    "bvr-repair-bag": "bvr_nodes.bag_repair:main",
+    "bvr-repair-bag": "bvr_nodes.bags.repair:main",
     "bvr-tournament": "bvr_nodes.analysis.tournament:main",
     "bvr-launch-zones": "bvr_nodes.analysis.launch_zones:main",
     "bvr-missile-defence": "bvr_nodes.analysis.missile_defence:main",

@@ -4,7 +4,7 @@ Over real DDS (a ``ROS_DOMAIN_ID`` of its own, ``ROS_AUTOMATIC_DISCOVERY_RANGE=L
 ``recorder_node`` records a publisher of this test and is ``kill -9``-ed, or runs into a real
 write error (a file-size limit, ``RLIMIT_FSIZE``: writes past it fail with EFBIG, the same
 ``OSError`` path as ENOSPC — a real full filesystem needs a mount, i.e. root). Without the
-network, :mod:`bvr_nodes.bag_repair` is checked on bags that ``rosbags`` writes and
+network, :mod:`bvr_nodes.bags` is checked on bags that ``rosbags`` writes and
 that are cut at every kind of offset.
 """
 
@@ -40,7 +40,7 @@ from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML
 from std_msgs.msg import String
 
-from bvr_nodes import bag_repair
+from bvr_nodes import bags
 from bvr_nodes.analysis import report
 from bvr_nodes.nodes.qos import EVENTS_QOS, STATE_QOS
 from bvr_nodes.nodes.recorder_node import CLOCK_KEY, to_bag_qos
@@ -146,9 +146,9 @@ def killed_bag(tmp_path_factory: pytest.TempPathFactory) -> Iterator[KilledBag]:
                 if (bag / "metadata.yaml").is_file():
                     live_metadata = _metadata(bag)
                 try:
-                    bag_repair.repair_bag(bag)
+                    bags.repair_bag(bag)
                     live_repair_error = ""
-                except bag_repair.RepairError as exc:
+                except bags.RepairError as exc:
                     live_repair_error = str(exc)
             i += 1
             time.sleep(max(0.0, t0 + i / RATE_HZ - time.monotonic()))
@@ -194,11 +194,11 @@ def test_killed_recorder_bag_is_repaired(killed_bag: KilledBag, tmp_path: Path) 
     unterminated = source.read_bytes()
     with pytest.raises(ReaderError, match="magic"), Reader(bag):  # no MCAP footer: refused
         pass
-    assert bag_repair.needs_repair(bag)
+    assert bags.needs_repair(bag)
 
-    rep = bag_repair.repair_bag(bag)
+    rep = bags.repair_bag(bag)
 
-    assert not bag_repair.needs_repair(bag)
+    assert not bags.needs_repair(bag)
     assert rep.bag == bag and not rep.complete and rep.kept_as == bag / "bag.mcap.unterminated"
     assert rep.kept_as.read_bytes() == unterminated  # the evidence is kept, byte for byte
     decoded = _decode_all(bag)
@@ -225,7 +225,7 @@ def test_killed_recorder_bag_is_repaired(killed_bag: KilledBag, tmp_path: Path) 
     qos = conns["/engagement/events"].ext.offered_qos_profiles
     assert qos and qos[0].durability == QosDurability.TRANSIENT_LOCAL
     assert info["custom_data"][CLOCK_KEY] == "system"  # carried over from the interim file
-    assert f"kept {rep.messages} messages" in info["custom_data"][bag_repair.REPAIRED_KEY]
+    assert f"kept {rep.messages} messages" in info["custom_data"][bags.REPAIRED_KEY]
 
 
 def test_bvr_report_repairs_by_itself(killed_bag: KilledBag, tmp_path: Path,
@@ -254,13 +254,13 @@ def test_repair_cli_to_another_directory(killed_bag: KilledBag, tmp_path: Path,
     bag = _copy(killed_bag, tmp_path)
     before = {p.name: p.read_bytes() for p in bag.iterdir()}
     out = tmp_path / "fixed"
-    assert bag_repair.main([str(bag), "-o", str(out)]) == 0
+    assert bags.main([str(bag), "-o", str(out)]) == 0
     assert capsys.readouterr().out.startswith(f"bvr-repair-bag: repaired {out}: kept ")
     assert {p.name: p.read_bytes() for p in bag.iterdir()} == before
     assert len(_decode_all(out)["/blue/odom"]) >= _min_kept(killed_bag)
-    assert bag_repair.main([str(bag), "-o", str(out)]) == 2  # never overwrites
+    assert bags.main([str(bag), "-o", str(out)]) == 2  # never overwrites
     assert "exists already" in capsys.readouterr().err
-    assert bag_repair.main([str(out)]) == 0  # a closed bag: nothing to do
+    assert bags.main([str(out)]) == 0  # a closed bag: nothing to do
     assert "nothing to do" in capsys.readouterr().out
 
 
@@ -299,7 +299,7 @@ def test_write_error_stops_cleanly_and_bag_is_repairable(tmp_path: Path, ros_nod
     assert f"cannot write the bag {bag}" in errors[0] and "EFBIG" in errors[0], errors
     assert (bag / "bag.mcap").stat().st_size <= limit
 
-    rep = bag_repair.repair_bag(bag, out=tmp_path / "fixed")
+    rep = bags.repair_bag(bag, out=tmp_path / "fixed")
     kept = [m.data for m in _decode_all(tmp_path / "fixed")["/data"]]
     assert kept and kept == [f"{k:06d}{pad}" for k in range(len(kept))]
     assert rep.topics["/data"] == len(kept) < i
@@ -327,7 +327,7 @@ def _write_bag(path: Path, n: int, compress: bool = False, every: int = 7) -> li
         writer.write(conns[i % 2], 1000 + i, raw)
         written.append((conns[i % 2].topic, 1000 + i, bytes(raw)))
         if i % every == every - 1:
-            bag_repair.checkpoint(writer)
+            bags.checkpoint(writer)
     writer.close()
     return written
 
@@ -347,8 +347,8 @@ def test_interim_metadata_is_the_final_one(tmp_path: Path) -> None:
     for i in range(5):
         writer.write(conn, 10 + i, TYPESTORE.serialize_cdr(
             TYPESTORE.types["std_msgs/msg/String"](data=str(i)), "std_msgs/msg/String"))
-    bag_repair.checkpoint(writer)
-    interim = _metadata(bag_repair.write_interim_metadata(writer).parent)
+    bags.checkpoint(writer)
+    interim = _metadata(bags.write_interim_metadata(writer).parent)
     writer.close()
     assert _metadata(tmp_path / "bag") == interim
 
@@ -365,7 +365,7 @@ def test_every_cut_keeps_a_prefix(tmp_path: Path, compress: bool) -> None:
         bag = tmp_path / f"cut{k}"
         bag.mkdir()
         (bag / "cut.mcap").write_bytes(data[:cut] + (b"\0" * 64 if k % 3 == 0 else b""))
-        rep = bag_repair.repair_bag(bag, out=tmp_path / f"fixed{k}")
+        rep = bags.repair_bag(bag, out=tmp_path / f"fixed{k}")
         got = _read(tmp_path / f"fixed{k}")
         in_order = sorted(written[:len(got)])
         assert got == in_order, (cut, len(got))
@@ -379,6 +379,6 @@ def test_not_mcap_is_refused(tmp_path: Path) -> None:
     bag = tmp_path / "bag"
     bag.mkdir()
     (bag / "bag.mcap").write_bytes(b"not an mcap file at all")
-    with pytest.raises(bag_repair.RepairError, match="not an MCAP file"):
-        bag_repair.repair_bag(bag)
+    with pytest.raises(bags.RepairError, match="not an MCAP file"):
+        bags.repair_bag(bag)
     assert sorted(p.name for p in bag.iterdir()) == ["bag.mcap"]  # untouched, no scratch left

@@ -15,10 +15,10 @@ PKG = Path(__file__).resolve().parents[1] / "bvr_nodes"
 ROS = {"rclpy", "rosidl_runtime_py", "builtin_interfaces", "std_msgs", "sensor_msgs", "nav_msgs",
        "geometry_msgs", "rosgraph_msgs", "visualization_msgs", "rcl_interfaces"}
 #: Layers, lowest first: a layer imports only layers before it (``models`` is data only,
-#: ``paths`` finds the installed data and executables, ``bag_repair`` reads and rebuilds
+#: ``paths`` finds the installed data and executables, ``bags`` reads and rebuilds
 #: rosbag2 files for the recorder and the report, ``live`` builds what the live viewer nodes
 #: send and the ACMI lines the file export shares).
-LAYERS = ("models", "paths", "core", "bag_repair", "live", "nodes", "training", "analysis",
+LAYERS = ("models", "paths", "core", "bags", "live", "nodes", "training", "analysis",
           "orchestrator")
 #: Layers that run without a ROS graph: they never import the node adapters or the
 #: orchestrator (the ROS-free helpers they share live in the layers below ``nodes``).

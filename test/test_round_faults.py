@@ -175,7 +175,7 @@ def test_kill_9_of_the_recorder_leaves_a_bag_any_reader_opens(tmp_path: Path) ->
     ``bvr-report`` or ``bvr-repair-bag`` ran."""
     from rosbags.rosbag2 import Reader
 
-    from bvr_nodes import bag_repair
+    from bvr_nodes import bags
 
     out = tmp_path / "run"
     # Two PID seats that never fire, paced: the round is surely still running at the kill.
@@ -192,7 +192,7 @@ def test_kill_9_of_the_recorder_leaves_a_bag_any_reader_opens(tmp_path: Path) ->
                                                  f"repaired {out / 'bag'}"), stderr[-3000:]
     s = json.loads((out / "summary.json").read_text())
     assert s["bag_repair"] in said[0]
-    assert not bag_repair.needs_repair(out / "bag")
+    assert not bags.needs_repair(out / "bag")
     with Reader(out / "bag") as reader:  # as any reader would, no extra step
         assert reader.message_count > 0
         assert "/red/state" in {c.topic for c in reader.connections}

@@ -163,26 +163,26 @@ def open_bag(bag: Path, repair: bool = True) -> Any:
 
     A bag whose recorder died before closing it (``kill -9``, a full disk: the MCAP file has
     no footer, or ``metadata.yaml`` is missing) is unreadable as it stands. With ``repair`` it
-    is repaired *in place* first (:func:`bvr_nodes.bag_repair.repair_bag`: the rebuilt
+    is repaired *in place* first (:func:`bvr_nodes.bags.repair_bag`: the rebuilt
     file takes the bag's place, the source stays beside it as ``<name>.mcap.unterminated``) and
     one line on stderr says so and how many messages were kept — so the next reader, and
     ``ros2 bag play``, find a plain bag.
     """
     from rosbags.rosbag2 import Reader
 
-    from bvr_nodes import bag_repair
+    from bvr_nodes import bags
 
     try:
         reader = Reader(bag)
         reader.open()
         return reader
     except Exception as exc:  # rosbags raises its own error types for every kind of bad bag
-        if not (repair and bag_repair.needs_repair(bag)):
+        if not (repair and bags.needs_repair(bag)):
             raise BagError(f"{bag}: not a readable rosbag2 bag ({exc})") from exc
         first = exc
     try:
-        report = bag_repair.repair_bag(bag)
-    except bag_repair.RepairError as exc:
+        report = bags.repair_bag(bag)
+    except bags.RepairError as exc:
         raise BagError(f"{bag}: not a readable rosbag2 bag ({first}); repairing it failed: "
                        f"{exc}") from exc
     print(f"bvr-report: {report.summary()}", file=sys.stderr)

@@ -53,7 +53,7 @@ Crash safety: rosbags' MCAP writer keeps the current chunk (up to 1 MiB) in memo
 the summary, the footer and ``metadata.yaml`` only at close, so a killed recorder used to leave
 a bag nothing could read. Every ``flush_period_s`` the recorder now closes the pending chunk,
 flushes the file and rewrites ``metadata.yaml`` atomically with the counts flushed so far
-(:mod:`bvr_nodes.bag_repair`). After a ``kill -9`` (or a full disk) the MCAP file
+(:mod:`bvr_nodes.bags`). After a ``kill -9`` (or a full disk) the MCAP file
 still lacks its footer, but everything up to the last checkpoint is whole in it:
 ``bvr-report`` repairs such a bag by itself, or run
 ``bvr-repair-bag <bag_path>``. While recording, the node holds an
@@ -104,7 +104,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from bvr_nodes import bag_repair
+from bvr_nodes import bags
 from bvr_nodes.nodes import convert, make_executor
 from bvr_nodes.nodes.qos import CLOCK_QOS
 
@@ -253,10 +253,10 @@ class RecorderNode(Node):
         self.writer.set_custom_data(CLOCK_KEY, "sim" if sim else "system")
         # Crash safety (module docstring): the lock, and the header and metadata.yaml on disk
         # from the start (an OSError here ends main() with status 1).
-        bag_repair.check_flushable(self.writer)
-        self.lock = bag_repair.lock_recording(self.writer)
-        bag_repair.checkpoint(self.writer)
-        bag_repair.write_interim_metadata(self.writer)
+        bags.check_flushable(self.writer)
+        self.lock = bags.lock_recording(self.writer)
+        bags.checkpoint(self.writer)
+        bags.write_interim_metadata(self.writer)
         #: (connections, messages) at the last checkpoint that rewrote metadata.yaml.
         self.flushed_state = (0, 0)
         self.connections: dict[str, Connection] = {}
@@ -352,9 +352,9 @@ class RecorderNode(Node):
             return
         state = (len(self.writer.connections), sum(self.writer.counts.values()))
         try:
-            bag_repair.checkpoint(self.writer)
+            bags.checkpoint(self.writer)
             if state != self.flushed_state:
-                bag_repair.write_interim_metadata(self.writer)
+                bags.write_interim_metadata(self.writer)
                 self.flushed_state = state
         except OSError as exc:
             self.fail(exc)

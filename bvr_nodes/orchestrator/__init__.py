@@ -56,7 +56,7 @@ SIGTERM to ``bvr-engage`` stops everything within 5 s (bag finalised) and exits 
 | --- | --- | --- |
 | a node that stops answering (``kill -STOP``, a hang) | the simulator's ``lockstep_timeout`` events | one line at the first time-out names the aircraft and its node (a stopped process by pid); after ``--hang-grace`` (30 s) without an answer the round ends naming it (``node_hung``) |
 | another round on the domain (``--force-domain``, or two started at once) | every event carries its round's id (drawn per round, ``summary.json`` ``round_id``); the graph listing a node of this round twice | the round ends naming the other simulator or the doubled nodes (``foreign_round``) |
-| the recorder killed (``kill -9``) | its exit | the round ends (``node_failed``); the bag is repaired in place before ``bvr-engage`` exits (:func:`bvr_nodes.bag_repair.repair_bag`, one line, ``summary.json`` ``bag_repair``), unless the disk has no room for the copy |
+| the recorder killed (``kill -9``) | its exit | the round ends (``node_failed``); the bag is repaired in place before ``bvr-engage`` exits (:func:`bvr_nodes.bags.repair_bag`, one line, ``summary.json`` ``bag_repair``), unless the disk has no room for the copy |
 
 Before anything starts: every flag against the limits the simulator applies
 (:mod:`bvr_nodes.nodes.limits`), the scenario (names ROS accepts, JSBSim model names that JSBSim

@@ -421,16 +421,16 @@ class Round:
 
     def _repair_bag_of_a_dead_recorder(self) -> bool:
         """A recorder that died (``kill -9``) leaves a bag without its footer: repair it in
-        place (:func:`bvr_nodes.bag_repair.repair_bag`), so that any reader opens it as it
+        place (:func:`bvr_nodes.bags.repair_bag`), so that any reader opens it as it
         is, and say so in one line (:attr:`bag_repair`). Not on a disk without room for a
         copy of the bag (a full disk killed the recorder): the line then says to run
         ``bvr-repair-bag`` once there is room. Whether there was anything to say."""
         if not self.opts.record:
             return False
-        from bvr_nodes import bag_repair
+        from bvr_nodes import bags
 
         bag = self.opts.out / "bag"
-        if not bag_repair.needs_repair(bag):  # closed by its recorder: the normal case
+        if not bags.needs_repair(bag):  # closed by its recorder: the normal case
             return False
         recorder = next((c for c in self.children if c.spec.exe == "recorder_node"), None)
         why = f"the recorder {_describe(recorder.rc)}" if recorder is not None \
@@ -447,8 +447,8 @@ class Round:
                                f"bvr-repair-bag {bag} once there is")
         else:
             try:
-                self.bag_repair = f"{why}; {bag_repair.repair_bag(bag).summary()}"
-            except (bag_repair.RepairError, OSError) as exc:
+                self.bag_repair = f"{why}; {bags.repair_bag(bag).summary()}"
+            except (bags.RepairError, OSError) as exc:
                 self.bag_repair = (f"{why} and its bag could not be repaired ({exc}); try "
                                    f"bvr-repair-bag {bag}")
         self.warn(self.bag_repair)

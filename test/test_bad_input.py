@@ -21,7 +21,8 @@ import pytest
 import torch
 
 from bvr_nodes.analysis.acmi import main as acmi_main
-from bvr_nodes.analysis.report import Engagement, Series, plot_flight
+from bvr_nodes.analysis.bag_reader import Engagement, Series
+from bvr_nodes.analysis.report_plots import plot_flight
 from bvr_nodes.core.common.config import ConfigError, load_scenario
 from bvr_nodes.core.flight.policy import ActorCritic, ModelLoadError, load_actor, save_actor
 
@@ -256,7 +257,7 @@ def test_acmi_refuses_a_bad_record_on_one_line(tmp_path: Path,
 
 
 def test_break_at_wraps_inserts_nan_and_keeps_every_sample() -> None:
-    from bvr_nodes.analysis.report import break_at_wraps
+    from bvr_nodes.analysis.report_plots import break_at_wraps
 
     t = np.arange(8.0)
     deg = np.array([350.0, 355.0, 359.0, 2.0, 6.0, 358.0, -1.0, 10.0])  # -1 is 359

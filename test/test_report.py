@@ -17,7 +17,7 @@ import pytest
 from engage_runs import BVR_REPORT, read_bag, shared_run
 from pyacmi.acmi import Acmi
 
-from bvr_nodes.analysis import report
+from bvr_nodes.analysis import bag_reader, report
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -88,7 +88,7 @@ def test_replayed_maneuvers_are_what_the_tactics_node_flew(written) -> None:
     run, _, _ = written
     eng = report.read_bag(run / "bag")
     for ac in ("red", "blue"):
-        flown = report.flown_maneuvers(eng.tactics[ac], **eng.gate[ac])
+        flown = bag_reader.flown_maneuvers(eng.tactics[ac], **eng.gate[ac])
         replayed = [(round(float(t), 1), m) for k, (t, m) in enumerate(
             zip(eng.tactics[ac].t_s, flown)) if k == 0 or flown[k - 1] != m]
         log = (run / "logs" / f"{ac}.tactics_node.log").read_text()

@@ -3,7 +3,7 @@
 A recipe file (YAML, ``config/actor_recipe.yaml`` is the shipped actor's) names the phases in
 order. Each phase is one :func:`bvr_nodes.training.ppo.train` run whose settings are the
 ``defaults``, then every earlier phase's ``args``, then its own: a phase lists only what it
-changes. Keys are :class:`~bvr_nodes.training.ppo.Args` fields (a flag's name with ``_``); an
+changes. Keys are :class:`~bvr_nodes.training.ppo_args.Args` fields (a flag's name with ``_``); an
 unknown key is an error naming it.
 
 | phase ``start`` | what the phase starts from |

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from engage_runs import engage_args
 
-from bvr_nodes.live.tacview import client_handshake
+from bvr_nodes.live.tacview_server import client_handshake
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 

@@ -23,9 +23,9 @@ from pyacmi.acmi import Acmi
 from bvr_nodes.analysis.acmi import write_acmi
 from bvr_nodes.analysis.report import acmi_record, read_bag
 from bvr_nodes.core.flight.aircraft import AircraftState
-from bvr_nodes.live.tacview import (
+from bvr_nodes.live.tacview import LiveAcmi
+from bvr_nodes.live.tacview_server import (
     HandshakeError,
-    LiveAcmi,
     TelemetryServer,
     client_handshake,
     crc64_we,

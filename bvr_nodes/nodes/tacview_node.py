@@ -3,8 +3,9 @@
 The node is a Tacview real-time telemetry *host*: Tacview (File > Connect > Real-time
 telemetry, address ``bind_address``, port ``port``) joins as a client and draws the round as
 it is flown. The protocol, the ACMI lines and the per-client buffering are ROS-free, in
-:mod:`bvr_nodes.live.tacview` (the same lines as the ``.acmi`` file export,
-:mod:`bvr_nodes.analysis.acmi`); this node only subscribes and feeds it. See
+:mod:`bvr_nodes.live.tacview` (the ACMI lines, the same as the ``.acmi`` file export,
+:mod:`bvr_nodes.analysis.acmi`) and :mod:`bvr_nodes.live.tacview_server` (the handshake and the
+per-client buffering); this node only subscribes and feeds them. See
 ``docs/live_view.md``.
 
 Why a node and not a simulator option: the simulator's step loop is the lockstep's critical
@@ -65,7 +66,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from bvr_nodes.core.common.config import ConfigError, load_scenario
 from bvr_nodes.core.flight.aircraft import AircraftState
 from bvr_nodes.live.acmi_lines import DEFAULT_REFERENCE_TIME
-from bvr_nodes.live.tacview import DEFAULT_PORT, LiveAcmi, TelemetryServer
+from bvr_nodes.live.tacview import LiveAcmi
+from bvr_nodes.live.tacview_server import DEFAULT_PORT, TelemetryServer
 from bvr_nodes.nodes import convert, share_path, spin_node
 from bvr_nodes.nodes.qos import EVENTS_QOS, MARKER_QOS, STATE_QOS
 

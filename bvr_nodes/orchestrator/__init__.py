@@ -125,7 +125,9 @@ Modules (each imports only those above it in this table):
 | :mod:`~bvr_nodes.orchestrator.supervise` | node processes (death signal, signals, reaping, idling) and the round's files (atomic writes, disk reserve) | ``DRAIN_WINDOW_S``, ``DRAIN_IDLE_SHARE``, ``DRAIN_MAX_S``, ``RESERVE_BYTES``, ``RESERVE_NAME``, ``DISK_LOW_BYTES``, ``PDEATHSIG``, ``PR_SET_PDEATHSIG``, ``Child``, ``signal_all``, ``wait_all``, ``escalate``, ``wait_for_idle``, ``write_atomic``, ``os_error_text``, ``disk_note``, ``hold_reserve``, ``release_reserve`` |
 | :mod:`~bvr_nodes.orchestrator.summary` | what the event log says: summary, deterministic events, Table 5, the printed lines | ``WALL_CLOCK_STATS``, ``DELIVERY_COUNTERS``, ``summarise``, ``deterministic_events``, ``table5``, ``markdown_table``, ``summary_text`` |
 | :mod:`~bvr_nodes.orchestrator.ros_side` | the orchestrator's own rclpy participant; the probe for another round on a domain | ``_RosSide``, ``ROUND_NODES``, ``rounds_on_domain`` |
-| :mod:`~bvr_nodes.orchestrator.round` | one round, start to summary | ``ESCALATE_S``, ``SIM_EXIT_WAIT_S``, ``SIM_END_EXIT_S``, ``JOIN_SETTLE_S``, ``JOIN_FROZEN_MAX_S``, ``END_EVENT_GRACE_S``, ``Round``, ``external_seat_help`` |
+| :mod:`~bvr_nodes.orchestrator.round` | one round, start to summary | ``JOIN_SETTLE_S``, ``JOIN_FROZEN_MAX_S``, ``END_EVENT_GRACE_S``, ``Round`` |
+| :mod:`~bvr_nodes.orchestrator.shutdown` | stopping the graph: signal order and escalation | ``ESCALATE_S``, ``SIM_EXIT_WAIT_S``, ``SIM_END_EXIT_S``, ``stop_graph`` |
+| :mod:`~bvr_nodes.orchestrator.help_text` | the lines printed for the user | ``live_help``, ``external_seat_help`` |
 | :mod:`~bvr_nodes.orchestrator.cli` | the console script: flags, rounds loop, exit status, Table 5 files | ``parse_args``, ``main`` |
 
 This package re-exports every public name of its modules (``from bvr_nodes import
@@ -170,17 +172,15 @@ from bvr_nodes.orchestrator.graph import (
     seats_of,
     start_phases,
 )
+from bvr_nodes.orchestrator.help_text import external_seat_help, live_help
 from bvr_nodes.orchestrator.ros_side import ROUND_NODES, rounds_on_domain
 from bvr_nodes.orchestrator.round import (
     END_EVENT_GRACE_S,
-    ESCALATE_S,
     JOIN_FROZEN_MAX_S,
     JOIN_SETTLE_S,
-    SIM_END_EXIT_S,
-    SIM_EXIT_WAIT_S,
     Round,
-    external_seat_help,
 )
+from bvr_nodes.orchestrator.shutdown import ESCALATE_S, SIM_END_EXIT_S, SIM_EXIT_WAIT_S, stop_graph
 from bvr_nodes.orchestrator.summary import (
     DELIVERY_COUNTERS,
     WALL_CLOCK_STATS,
@@ -256,6 +256,7 @@ __all__ = [
     "endpoints",
     "escalate",
     "external_seat_help",
+    "live_help",
     "free_domain",
     "graph_env",
     "graph_nodes",
@@ -271,6 +272,7 @@ __all__ = [
     "seats_of",
     "signal_all",
     "start_phases",
+    "stop_graph",
     "summarise",
     "summary_text",
     "table5",

@@ -1,12 +1,11 @@
 """One round: write its files, start the graph, supervise it to the end, stop it, summarise
-(the sequence is the table in :mod:`bvr_nodes.orchestrator`).
+(the sequence is the table in :mod:`bvr_nodes.orchestrator`; the graph is stopped by
+:mod:`~bvr_nodes.orchestrator.shutdown`, the printed help is :mod:`~bvr_nodes.orchestrator.help_text`).
 
 | name | what |
 | --- | --- |
-| ``ESCALATE_S``, ``SIM_EXIT_WAIT_S``, ``SIM_END_EXIT_S`` | the shutdown's SIGTERM / SIGKILL schedule; the wait for the simulator before the recorder's SIGINT (stopped); the wait for it to exit by itself (normal) |
 | ``JOIN_SETTLE_S``, ``JOIN_FROZEN_MAX_S``, ``END_EVENT_GRACE_S`` | how long the actors stay frozen after the simulator joined; how long at most while it joins (then they are thawed); the wait for the ``end`` event |
 | ``Round`` | one engagement: ``run()`` returns its summary, or raises after stopping the graph |
-| ``external_seat_help`` | what a user must start for an external seat |
 """
 
 from __future__ import annotations
@@ -44,31 +43,21 @@ from bvr_nodes.orchestrator.graph import (
     seats_of,
     start_phases,
 )
+from bvr_nodes.orchestrator.help_text import external_seat_help, live_help
 from bvr_nodes.orchestrator.ros_side import _RosSide
+from bvr_nodes.orchestrator.shutdown import stop_graph
 from bvr_nodes.orchestrator.summary import _jsonable, summarise
 from bvr_nodes.orchestrator.supervise import (
     DISK_LOW_BYTES,
     Child,
     _describe,
     disk_note,
-    escalate,
     hold_reserve,
     os_error_text,
     release_reserve,
-    signal_all,
-    wait_all,
-    wait_for_idle,
     write_atomic,
 )
 from bvr_nodes.paths import executable, share_path
-
-#: Shutdown escalation: wall s after the SIGINT at which stragglers get SIGTERM, then SIGKILL
-#: (a node with torch and pgmpy loaded needs 1-2 s to exit on a busy machine). ``stopped``
-#: (interrupted, or a node failed): the whole graph, recorder included, within 5 s.
-ESCALATE_S = {"normal": (4.0, 6.0), "stopped": (2.5, 3.5)}
-#: ``stopped``: wall s to wait for the simulator to exit before the recorder gets its SIGINT
-#: (the others may still be exiting: nothing they send now matters).
-SIM_EXIT_WAIT_S = 0.8
 
 #: Lockstep start: wall s the actors stay frozen after this process has matched the joining
 #: simulator, so that the other participants match it too (3 announcement periods of
@@ -81,11 +70,6 @@ JOIN_SETTLE_S = 0.75
 JOIN_FROZEN_MAX_S = 15.0
 #: Wall s to wait for the ``end`` event after the simulator exited 0.
 END_EVENT_GRACE_S = 2.0
-#: ``normal``: wall s the simulator may take to exit by itself after its ``end`` event (it
-#: waits up to 1 s for the event's acknowledgements, then tears down) before it is signalled
-#: with the others. A SIGINT in its teardown could end it with an unclean status: one CI run
-#: on a loaded machine reported one; an unloaded exit takes ~1 s.
-SIM_END_EXIT_S = 10.0
 
 
 # --------------------------------------------------------------------------- one round
@@ -330,7 +314,7 @@ class Round:
             startup_s = (self.t_start_event - t_launch) if self.t_start_event else math.nan
         finally:
             mode = "normal" if failure is None else "stopped"
-            self._shutdown(mode)
+            stop_graph(self.children, mode)
             self.actor_counters = dict(ros.actor_stats)
             ros.close()
             release_reserve(self.reserve)  # room for the last files: the recorder is gone
@@ -454,37 +438,6 @@ class Round:
         self.warn(self.bag_repair)
         return True
 
-    def _shutdown(self, mode: str) -> None:
-        """Stop the graph; the recorder's SIGINT comes last.
-
-        ``normal`` (the engagement ended): let the simulator exit by itself (at most
-        :data:`SIM_END_EXIT_S`), wait until the
-        graph idles — the recorder has written everything it was sent and the per-aircraft
-        nodes have answered the last state, while their publishers still exist to repair a
-        lost sample — then SIGINT the per-aircraft nodes and, once they are gone, the
-        recorder. ``stopped`` (interrupted, a node failed): SIGINT to everything but the
-        recorder at once, the recorder's as soon as the simulator has exited (at most
-        :data:`SIM_EXIT_WAIT_S`), so that the bag is closed well within 5 s. Stragglers:
-        :func:`escalate`.
-        """
-        recorder = [c for c in self.children if c.spec.exe == "recorder_node"]
-        others = [c for c in self.children if c.spec.exe != "recorder_node"]
-        sim = [c for c in others if c.spec.exe == "simulator_node"]
-        sigterm_at, sigkill_at = ESCALATE_S[mode]
-        if mode == "normal":
-            wait_all(sim, time.monotonic() + SIM_END_EXIT_S)
-            wait_for_idle(self.children)
-            t0 = time.monotonic()
-            signal_all(others, signal.SIGINT)
-            escalate(others, t0, sigterm_at, sigkill_at)
-        else:
-            t0 = time.monotonic()
-            signal_all(others, signal.SIGINT)
-            wait_all(sim, t0 + SIM_EXIT_WAIT_S)
-        signal_all(recorder, signal.SIGINT)
-        escalate(others + recorder, t0 if mode != "normal" else time.monotonic(),
-                 sigterm_at, sigkill_at)
-
     def _summary(self, scenario: dict[str, Any], seats: dict[str, str], domain: int,
                  startup_s: float, total_s: float, failure: BaseException | None) -> dict:
         coalitions = {a["name"]: a.get("coalition", "red") for a in scenario["aircraft"]}
@@ -523,29 +476,3 @@ class Round:
         if not self._save(out / "summary.json", json.dumps(s, indent=1, default=_jsonable)):
             s["write_errors"] = dict(self.write_errors)
         return s
-
-
-def live_help(pace: float) -> list[str]:
-    """Where to connect to the live viewers (printed once the round runs)."""
-    from bvr_nodes.paths import share_path
-
-    try:
-        layout = str(share_path("config", "foxglove_layout.json"))
-    except FileNotFoundError:
-        layout = "config/foxglove_layout.json"
-    return [("live: Tacview (Advanced): Record > Real-Time Telemetry (older: File > Connect), "
-            "127.0.0.1:42674, no password"),
-            ("live: Foxglove: Open connection > Foxglove WebSocket, ws://localhost:8765; "
-            f"Layouts > Import from file > {layout}"),
-            f"live: lockstep paced at {pace:g}x real time" if pace else
-            "live: lockstep unpaced (as fast as it goes; --pace N to follow it)"]
-
-
-def external_seat_help(names: list[str], domain_id: int) -> str:
-    """What a user must start for an external seat (printed while the orchestrator waits)."""
-    topics = ", ".join(f"/{n}/setpoint" for n in names)
-    return (f"external seat {', '.join(names)}: start your tactics node now with "
-            f"ROS_DOMAIN_ID={domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; it reads "
-            f"/<ac>/state and /<ac>/sensors (sensor_msgs/JointState) and publishes {topics} "
-            "(sensor_msgs/JointState: heading_rad, altitude_m, speed_mps, row, fire), stamped "
-            "like the state it answers (example: examples/external_tactics_node.py)")

@@ -16,7 +16,7 @@ from bvr_nodes.core.common.config import ConfigError, Scenario, WeaponsConfig, f
 from bvr_nodes.core.flight.pid import PidAutopilot
 from bvr_nodes.core.simulation.world import World
 from bvr_nodes.core.weapons.engagement import hold_command
-from bvr_nodes.core.weapons.missile import kill_probability, survival_draw
+from bvr_nodes.core.weapons.warhead import kill_probability, survival_draw
 
 pytestmark = pytest.mark.unit
 

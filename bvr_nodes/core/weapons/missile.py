@@ -12,7 +12,7 @@ Model (one row per missile, all missiles in flight advanced by the same array op
 | lift | guidance command plus gravity compensation, limited to ``min(g_limit, cn_max q S / m)`` |
 | guidance | pure proportional navigation ``a = N (omega x v_m)`` on an aim point (below) |
 | fuze | closest approach to the target within each step <= ``fuze_radius_m`` (after arming, seeker locked) |
-| warhead | kill with probability :func:`kill_probability` of the miss distance, one seeded draw per missile |
+| warhead | kill with probability :func:`~bvr_nodes.core.weapons.warhead.kill_probability` of the miss distance, one seeded draw per missile |
 
 Guidance phases (what the aim point is):
 
@@ -26,43 +26,14 @@ Guidance phases (what the aim point is):
 The seeker switches on when the missile's own estimate of range-to-go (to its aim point)
 falls below ``seeker_range_m``. It locks when the target is inside seeker range, inside the
 gimbal limit from the velocity vector and inside the search cone (``seeker_search_deg``)
-about the direction of the aim point, and outside the Doppler notch (below); once locked it
+about the direction of the aim point, and outside the Doppler notch
+(:mod:`~bvr_nodes.core.weapons.seeker`); once locked it
 tracks within range and gimbal. In ``memory`` the aim point is the last known position, not
 extrapolated: a target that manoeuvres or crosses after the datalink is lost ends up outside
 the search cone.
 
-Doppler notch (pulse-Doppler seeker against ground clutter):
-
-| rule | model |
-| --- | --- |
-| in the notch | ``abs(v_T . los) / norm(los) < notch_gate_mps``: the target's own (ground-referenced) velocity along the missile's line of sight is as slow as the clutter's, and the line of sight points below ``notch_max_elevation_deg`` (default -3 deg: look-down, the ground behind the target in the main beam; co-altitude and look-up shots see it against the sky) |
-| acquisition | a target in the notch cannot be acquired (seeker on, target in view: the flight keeps its aim point) |
-| lock lost | a locked target that stays in the notch longer than ``notch_time_s`` is lost (``seeker_notched`` event); the tracker coasts through shorter passes |
-| after a loss | the aim point is the target's last seen position (or the launcher's datalink, if it still tracks); the seeker keeps searching and reacquires (``seeker_lock``) once the target leaves the notch inside range, gimbal and search cone |
-| no lock, no kill | the fuze needs the seeker locked: a datalink or memory estimate alone is taken to miss by more than the lethal radius |
-
-The target velocity is the chord of its positions over the step, so the notch is decided at
-the 5 Hz step rate. What the target's missile-warning receiver hears follows from
-``seeker_on``: the active seeker radiates from switch-on to the end of the flight, locked,
-searching or notched (:mod:`~bvr_nodes.core.sensing.sensors`), bearing only.
-
-End game: a locked missile whose closest approach in a step is within ``fuze_radius_m``
-(after ``arm_time_s``) detonates; the miss distance (extrapolated past the step's end if the
-missile is still closing there) gives :func:`kill_probability` (1 up to ``lethal_radius_m``,
-linear to 0 at ``fuze_radius_m``), and one uniform draw seeded from the scenario seed and the
-missile id (:func:`survival_draw`) decides: ``hit`` if below pk, else a ``miss``. Misses
-(``miss`` events, ``reason``):
-
-| reason | when |
-| --- | --- |
-| ``fuzed, target survived (pk P)`` | the warhead went off, the draw was >= pk |
-| ``target lost`` | the target is already down (destroyed or crashed) |
-| ``ground`` | altitude below 0 m MSL |
-| ``seeker lost target`` | locked, then the target leaves seeker range or gimbal (incl. overshoot) |
-| ``notch`` | seeker on, not locked, the aim point is behind the missile, and the notch broke a lock or hid the target from acquisition during the flight |
-| ``seeker found no target`` | the same without the notch |
-| ``time of flight`` | flight time beyond ``max_flight_time_s`` |
-| ``speed floor`` | motor burnt out and speed below ``min_speed_mps`` |
+The seeker, the Doppler notch and the end game (kills and misses): :mod:`~bvr_nodes.core.weapons.seeker`;
+the warhead: :mod:`~bvr_nodes.core.weapons.warhead`.
 
 Integration scheme (why it is fast, and why it is accurate enough)
 ------------------------------------------------------------------
@@ -98,12 +69,13 @@ within 0.1 m of the reference, paths within ~7 m over a 35 km flight.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from bvr_nodes.core.common.config import WeaponsConfig
 from bvr_nodes.core.common.frames import G0_MPS2
+from bvr_nodes.core.weapons.missile_state import MissileEvent, MissileState
+from bvr_nodes.core.weapons.seeker import J3, SeekerEndgame, detail_value
 
 #: Mean Earth radius, used only for the curvature correction of a tangent-plane altitude.
 EARTH_RADIUS_M = 6371000.0
@@ -146,9 +118,8 @@ PHASES = ("datalink", "memory", "search", "terminal")
 _FUZE_GATE_SPEED_MPS = 3000.0
 
 
-# Constant matrices: np.dot(_J3, x) puts the column sums of a (3, n) array on every row
-# (a dot product that stays replicated), _UP3 / _HORIZ3 / _GZ3 pick components the same way.
-_J3 = np.ones((3, 3))
+# Constant matrices: np.dot(J3, x) (:data:`~bvr_nodes.core.weapons.seeker.J3`) puts the column
+# sums of a (3, n) array on every row; _UP3 / _HORIZ3 / _GZ3 pick components the same way.
 _UP3 = np.array([[0.0, 0.0, 1.0]] * 3)
 _HORIZ3 = np.array([[1.0, 1.0, 0.0]] * 3)
 _GZ3 = _UP3 * G0_MPS2
@@ -161,60 +132,6 @@ except ImportError:  # pragma: no cover - depends on the numpy version
     _interp = np.interp
 
 
-def _r(x: float, digits: int = 3) -> float:
-    """Round for an event's JSON detail (a plain float, never a numpy scalar)."""
-    return round(float(x), digits)
-
-
-@dataclass(frozen=True, slots=True)
-class MissileState:
-    """Snapshot of one missile in flight (for export, markers and tests).
-
-    | field | unit | meaning |
-    | --- | --- | --- |
-    | missile_id | - | unique in the run |
-    | owner, target | - | aircraft names |
-    | launch_time_s | s | sim time of launch |
-    | east_m, north_m, up_m | m | ENU ``map`` position |
-    | v_east_mps, v_north_mps, v_up_mps | m/s | ENU velocity |
-    | speed_mps, mach | m/s, - | speed, Mach number |
-    | mass_kg | kg | current mass |
-    | phase | - | ``datalink``, ``memory``, ``search`` or ``terminal`` (module table) |
-    | seeker_on | - | the active seeker radiates (what a missile-warning receiver hears) |
-    """
-
-    missile_id: int
-    owner: str
-    target: str
-    launch_time_s: float
-    east_m: float
-    north_m: float
-    up_m: float
-    v_east_mps: float
-    v_north_mps: float
-    v_up_mps: float
-    speed_mps: float
-    mach: float
-    mass_kg: float
-    phase: str
-    seeker_on: bool
-
-
-@dataclass(frozen=True, slots=True)
-class MissileEvent:
-    """Something that happened to a missile during :meth:`MissileBank.step`.
-
-    ``kind`` is ``hit``, ``miss``, ``seeker_active``, ``seeker_lock``, ``datalink_lost`` or
-    ``datalink_resumed``; ``owner``/``target`` are aircraft indices; ``detail`` is JSON-ready.
-    """
-
-    kind: str
-    missile_id: int
-    owner: int
-    target: int
-    detail: dict
-
-
 # Per-missile arrays, in one place so that launch and removal treat them all alike.
 _VEC = {"p": 3, "v": 3, "dl": 6, "_speed3": 3, "_t_launch3": 3}
 _SCALAR = ("ids", "owner", "target", "t_launch", "supported", "seeker_on", "locked",
@@ -223,39 +140,13 @@ _DTYPE = {"ids": np.int64, "owner": np.intp, "target": np.intp, "supported": boo
           "seeker_on": bool, "locked": bool, "notched": bool}
 
 
-def kill_probability(miss_distance_m: float, cfg: WeaponsConfig) -> float:
-    """Probability that the warhead kills at a closest approach of ``miss_distance_m``.
-
-    | miss distance | pk |
-    | --- | --- |
-    | <= ``lethal_radius_m`` | 1 |
-    | between | falls linearly from 1 to 0 |
-    | >= ``fuze_radius_m`` | 0 (the fuze does not function) |
-    """
-    if miss_distance_m <= cfg.lethal_radius_m:
-        return 1.0
-    if miss_distance_m >= cfg.fuze_radius_m:
-        return 0.0
-    return (cfg.fuze_radius_m - miss_distance_m) / (cfg.fuze_radius_m - cfg.lethal_radius_m)
-
-
-def survival_draw(seed: int, missile_id: int) -> float:
-    """The uniform draw in [0, 1) that decides a fuzed missile's kill (kill iff draw < pk).
-
-    Seeded from the scenario seed and the missile id only, so that the outcome of a missile
-    does not depend on how many other draws the run made before it (lockstep graph and
-    in-process runner agree bit for bit, ``test/test_parity.py``).
-    """
-    return float(np.random.default_rng((seed, missile_id)).random())
-
-
-class MissileBank:
+class MissileBank(SeekerEndgame):
     """All missiles in flight, as arrays (``(3, n)`` vectors, ``(n,)`` scalars).
 
     Aircraft are referred to by index; the caller (the world) passes, for every aircraft,
     its positions at both ends of the step, whether it is alive and what its radar tracks
     (see :meth:`step`). ``seed`` (the scenario seed) seeds the kill draws
-    (:func:`survival_draw`).
+    (:func:`~bvr_nodes.core.weapons.warhead.survival_draw`).
     """
 
     def __init__(self, cfg: WeaponsConfig, seed: int = 0) -> None:
@@ -411,7 +302,7 @@ class MissileBank:
         n = self.n
         if n == 0:
             return []
-        cfg, dot, j3 = self.cfg, np.dot, _J3
+        cfg, dot, j3 = self.cfg, np.dot, J3
         k_sub = self.substeps if self._endgame else self.midcourse_substeps
         h = dt / k_sub
         nodes_s = self._nodes_s[k_sub]
@@ -426,7 +317,7 @@ class MissileBank:
             for i in np.flatnonzero(changed & ~self.locked):
                 kind = "datalink_resumed" if sup[i] else "datalink_lost"
                 events.append(MissileEvent(kind, int(self.ids[i]), int(own[i]), int(tgt[i]),
-                                           {"time_of_flight_s": _r(t0 - self.t_launch[i])}))
+                                           {"time_of_flight_s": detail_value(t0 - self.t_launch[i])}))
             self.supported = sup
             self._all_supported = n_sup == n
         if n_sup == n:
@@ -537,138 +428,3 @@ class MissileBank:
                     (ext * ext).sum(axis=0))), self.min_dist)
         return self._logic(events, tof1, dt, alt[0], v, speed[0], aim[k_sub] - p, los, rt2,
                            tp0, tp1, t_alive, fuzed)
-
-    def _logic(self, events: list[MissileEvent], tof1: np.ndarray, dt: float, alt: np.ndarray,
-               v: np.ndarray, speed: np.ndarray, to_aim: np.ndarray, los: np.ndarray,
-               rt2: np.ndarray, tp0: np.ndarray, tp1: np.ndarray, t_alive: np.ndarray,
-               fuzed: np.ndarray | None) -> list[MissileEvent]:
-        """Seeker switching, lock, notch, and the end of flight (kill or miss), end of a step.
-
-        ``alt`` is the mid-step altitude (the ground test needs no better), ``to_aim`` and
-        ``los`` the vectors to the aim point and to the target at the end of the step, ``tp0``
-        and ``tp1`` the target positions at both ends (their chord is the target velocity the
-        Doppler notch reads). Tests that can only matter in some phase are skipped while
-        no missile is in it (the common case costs about ten array operations).
-        """
-        cfg, j3 = self.cfg, _J3
-        own, tgt = self.owner, self.target
-        rs2 = cfg.seeker_range_m * cfg.seeker_range_m
-        locked, seeker_on = self.locked, self.seeker_on
-        all_alive = np.count_nonzero(t_alive) == t_alive.shape[0]
-        turn_on = np.dot(j3, to_aim * to_aim)[0] <= rs2
-        if self._n_seeker_on:
-            turn_on &= ~seeker_on
-        n_turn_on = np.count_nonzero(turn_on)
-        in_fov = None
-        if n_turn_on or self._n_seeker_on:
-            # Inside the seeker cone: range, and look angle from the velocity within the gimbal.
-            look = np.dot(j3, los * v)[0]
-            in_fov = (rt2 <= rs2) & (look >= self._cos_gimbal * np.sqrt(rt2) * speed) & t_alive
-            seeker_on = seeker_on | turn_on
-            # Acquisition also needs the target inside the search cone about the aim point.
-            ta = np.sqrt(np.dot(j3, to_aim * to_aim)[0] * rt2)
-            acquire = seeker_on & ~locked & in_fov & (
-                np.dot(j3, los * to_aim)[0] >= self._cos_search * ta)
-            if cfg.notch_gate_mps > 0.0:
-                tvel = (tp1 - tp0) * (1.0 / dt)
-                notch = self._in_notch(los, rt2, tvel) & seeker_on
-                # A target in the notch cannot be acquired (it hides in the clutter filter)...
-                hidden = acquire & notch
-                if np.count_nonzero(hidden):
-                    self.notched = self.notched | hidden
-                    acquire &= ~notch
-                # ... and a locked seeker coasts through a short notch, then loses it.
-                self.notch_s = np.where(locked & notch, self.notch_s + dt, 0.0)
-                broken = locked & (self.notch_s > cfg.notch_time_s)
-                if np.count_nonzero(broken):
-                    self._notch_break(events, broken, tof1, rt2, tp1, tvel)
-                    locked = locked & ~broken
-            for i in np.flatnonzero(turn_on | acquire):
-                detail = {"time_of_flight_s": _r(tof1[i]), "range_m": _r(math.sqrt(rt2[i]), 1)}
-                if turn_on[i]:
-                    events.append(MissileEvent("seeker_active", int(self.ids[i]), int(own[i]),
-                                               int(tgt[i]), {**detail, "locked": bool(acquire[i])}))
-                else:
-                    events.append(MissileEvent("seeker_lock", int(self.ids[i]), int(own[i]),
-                                               int(tgt[i]), detail))
-            self.seeker_on = seeker_on
-            self.locked = locked | acquire
-            self._n_seeker_on = int(np.count_nonzero(seeker_on))
-            self._n_locked = int(np.count_nonzero(self.locked))
-
-        # End of flight. The common tests first; phase-specific ones only when they can apply.
-        ended = (alt < 0.0) | (tof1 >= cfg.max_flight_time_s) | (
-            (speed < cfg.min_speed_mps) & (tof1 > self.burn_time_s))
-        if fuzed is not None:
-            ended |= fuzed
-        if not all_alive:
-            ended |= ~t_alive
-        lost = searching = None
-        if in_fov is not None:
-            lost = locked & ~in_fov
-            searching = seeker_on & ~self.locked
-            if np.count_nonzero(searching):
-                searching &= np.dot(j3, to_aim * v)[0] < 0.0  # aim point now behind us
-            ended |= lost | searching
-        if not np.count_nonzero(ended):
-            return events
-        for i in np.flatnonzero(ended):
-            detail = {"time_of_flight_s": _r(tof1[i]),
-                      "miss_distance_m": _r(self.min_dist[i], 2),
-                      "max_mach": _r(self.max_mach[i], 3), "speed_mps": _r(speed[i], 1)}
-            if fuzed is not None and fuzed[i]:
-                pk = kill_probability(float(self.min_dist[i]), cfg)
-                detail["pk"] = _r(pk, 3)
-                if survival_draw(self.seed, int(self.ids[i])) < pk:
-                    events.append(MissileEvent("hit", int(self.ids[i]), int(own[i]), int(tgt[i]),
-                                               detail))
-                    continue
-                reason = f"fuzed, target survived (pk {pk:.2f})"
-            # The first matching reason wins (module table order).
-            elif not t_alive[i]:
-                reason = "target lost"
-            elif alt[i] < 0.0:
-                reason = "ground"
-            elif lost is not None and lost[i]:
-                reason = "seeker lost target"
-            elif searching is not None and searching[i]:
-                reason = "notch" if self.notched[i] else "seeker found no target"
-            elif tof1[i] >= cfg.max_flight_time_s and speed[i] >= cfg.min_speed_mps:
-                reason = "time of flight"
-            else:
-                reason = "speed floor"
-            events.append(MissileEvent("miss", int(self.ids[i]), int(own[i]), int(tgt[i]),
-                                       {"reason": reason, **detail}))
-        self._remove(ended)
-        return events
-
-    def _in_notch(self, los: np.ndarray, rt2: np.ndarray, tvel: np.ndarray) -> np.ndarray:
-        """Which targets sit in their missile's Doppler notch now (module table, ``notch``).
-
-        The clutter filter rejects Doppler near the ground's along the line of sight, i.e. a
-        target whose own velocity component along it, ``abs(v_T . los) / norm(los)``, is below
-        ``notch_gate_mps``; main-beam clutter needs the line of sight below
-        ``notch_max_elevation_deg`` (elevation from the missile's horizon).
-        """
-        cfg = self.cfg
-        radial = np.dot(_J3, tvel * los)[0]
-        gate2 = cfg.notch_gate_mps * cfg.notch_gate_mps
-        return (radial * radial < gate2 * rt2) & (los[2] <= self._sin_notch_el * np.sqrt(rt2))
-
-    def _notch_break(self, events: list[MissileEvent], broken: np.ndarray, tof1: np.ndarray,
-                     rt2: np.ndarray, tp1: np.ndarray, tvel: np.ndarray) -> None:
-        """Locks lost in the notch: back to searching about the seeker's last track.
-
-        The aim point becomes the target's last seen position (the ``memory`` phase, unless
-        the launcher's datalink resumes it at the next step); the seeker keeps radiating and
-        searching, and reacquires when the target leaves the notch inside range, gimbal and
-        search cone.
-        """
-        self.notched = self.notched | broken
-        self.notch_s = np.where(broken, 0.0, self.notch_s)
-        self.dl = np.where(broken, np.concatenate([tp1, tvel]), self.dl)
-        for i in np.flatnonzero(broken):
-            events.append(MissileEvent("seeker_notched", int(self.ids[i]), int(self.owner[i]),
-                                       int(self.target[i]),
-                                       {"time_of_flight_s": _r(tof1[i]),
-                                        "range_m": _r(math.sqrt(rt2[i]), 1)}))

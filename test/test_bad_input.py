@@ -131,7 +131,7 @@ def test_load_yaml_bounds_the_parse_and_names_the_line(tmp_path: Path, text: str
 
 
 def test_a_file_just_under_the_cap_is_read(tmp_path: Path) -> None:
-    from bvr_nodes.core.common.config import MAX_CONFIG_BYTES, load_yaml
+    from bvr_nodes.core.common.bounded_yaml import MAX_CONFIG_BYTES, load_yaml
 
     path = tmp_path / "s.yaml"
     path.write_text("seed: 3\n" + "#\n" * ((MAX_CONFIG_BYTES - 8) // 2))
@@ -162,7 +162,7 @@ def test_error_messages_never_format_a_huge_value(tmp_path: Path, text: str) -> 
 
 
 def test_shown_cuts_values() -> None:
-    from bvr_nodes.core.common.config import MAX_SHOWN_CHARS, shown
+    from bvr_nodes.core.common.bounded_yaml import MAX_SHOWN_CHARS, shown
 
     assert shown("abc") == "'abc'"
     assert len(shown("x" * 10**6)) <= MAX_SHOWN_CHARS

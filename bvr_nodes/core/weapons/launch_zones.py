@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bvr_nodes.core.common.config import MAX_CONFIG_BYTES, ConfigError
+from bvr_nodes.core.common.bounded_yaml import MAX_CONFIG_BYTES, ConfigError
 from bvr_nodes.models import model_path
 
 #: The shipped table's file name in ``bvr_nodes/models``.

@@ -97,3 +97,23 @@ def test_training_and_analysis_import_neither_nodes_nor_the_orchestrator() -> No
 def test_the_share_folder_lookup_imports_no_ros() -> None:
     for name in _imports(PKG / "paths.py"):
         assert name.split(".")[0] not in ROS and not name.startswith("bvr_nodes"), name
+
+
+#: Most lines in one module of the package: a module holds one concept (CONTRIBUTING.md).
+MAX_MODULE_LINES = 500
+#: Modules allowed over the limit for now, each with why: other work is editing them, so they
+#: are split once it has landed (take a module off this list when it is split).
+LONG_MODULES = {
+    "nodes/simulator_node.py": "the simulator node, being edited by other work",
+    "core/tactics/doctrines.py": "the rule opponents, being edited by other work",
+}
+
+
+def test_no_module_is_over_500_lines() -> None:
+    long = {}
+    for path in PKG.rglob("*.py"):
+        rel = path.relative_to(PKG).as_posix()
+        lines = len(path.read_text(encoding="utf-8").splitlines())
+        if lines > MAX_MODULE_LINES and rel not in LONG_MODULES:
+            long[rel] = lines
+    assert not long, f"modules over {MAX_MODULE_LINES} lines (split them by concept): {long}"

@@ -165,3 +165,19 @@ def test_read_results_reads_the_plain_and_the_gzipped_copy(processes: Path,
     assert tournament.read_results(kept) == doc
     with pytest.raises(FileNotFoundError, match="no results.json"):
         tournament.read_results(tmp_path / "empty")
+
+
+def test_summarize_prints_the_table_of_a_finished_run(processes: Path, tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture) -> None:
+    assert tournament.main(["summarize", str(processes)]) == 0
+    assert capsys.readouterr().out == (processes / "table.md").read_text(encoding="utf-8")
+    kept = tmp_path / "kept"  # a folder under results/ keeps only the gzipped copy
+    kept.mkdir()
+    (kept / "results.json.gz").write_bytes(
+        gzip.compress((processes / "results.json").read_bytes()))
+    assert tournament.main(["summarize", str(kept)]) == 0
+    assert capsys.readouterr().out == (processes / "table.md").read_text(encoding="utf-8")
+    assert tournament.main(["summarize", str(tmp_path / "empty")]) == 2
+    assert "no results.json" in capsys.readouterr().err
+    assert tournament.main(["summarize"]) == 2
+    assert "usage" in capsys.readouterr().err

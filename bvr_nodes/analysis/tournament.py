@@ -32,6 +32,10 @@ Outputs (``--out``):
 | ``timing.json`` | wall time per round and in all, backend, workers (what differs between runs) |
 | ``acmi/round_<i>.acmi`` | Tacview files of the first game of the first ``--acmi`` pairings |
 
+Subcommands on finished runs: ``bvr-tournament summarize FOLDER`` prints a run's tables again
+from its ``results.json`` (or ``results.json.gz``); ``bvr-tournament compare A SEAT_A B SEAT_B``
+prints the paired effect of two runs on the same geometries.
+
 Exit status: 0 done; 2 bad arguments, a missing model, or Ray asked for but not installed.
 """
 
@@ -55,6 +59,7 @@ from bvr_nodes.analysis.tournament_tables import (  # noqa: F401  (the tables' p
     compare_main,
     net_score,
     read_results,
+    summarize_main,
     table_md,
     wilson,
 )
@@ -412,12 +417,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     """Console script ``bvr-tournament`` (module docstring); ``bvr-tournament compare A SEAT_A
     B SEAT_B`` prints the paired effect between two runs on the same geometries
-    (:func:`~bvr_nodes.analysis.tournament_tables.compare_main`)."""
+    (:func:`~bvr_nodes.analysis.tournament_tables.compare_main`), ``bvr-tournament summarize
+    FOLDER`` the tables of a finished run (:func:`~bvr_nodes.analysis.tournament_tables.summarize_main`)."""
     from bvr_nodes.paths import share_path
 
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["compare"]:
         return compare_main(argv[1:])
+    if argv[:1] == ["summarize"]:
+        return summarize_main(argv[1:])
 
     args = parse_args(argv)
     scenario_path = str(args.scenario or share_path("config", "scenario_default.yaml"))

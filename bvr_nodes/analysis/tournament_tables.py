@@ -318,3 +318,20 @@ def compare_main(argv: Sequence[str]) -> int:
         print(f"bvr-tournament compare: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+def summarize_main(argv: Sequence[str]) -> int:
+    """``bvr-tournament summarize FOLDER``: print the tables of a finished tournament again
+    (:func:`table_md` of its ``results.json`` or ``results.json.gz``, as ``table.md`` has
+    them); exit 2 on bad arguments or an unreadable folder."""
+    import sys
+
+    if len(argv) != 1 or argv[0].startswith("-"):
+        print("usage: bvr-tournament summarize FOLDER", file=sys.stderr)
+        return 2
+    try:
+        print(table_md(read_results(argv[0])), end="")
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"bvr-tournament summarize: {exc}", file=sys.stderr)
+        return 2
+    return 0

@@ -117,3 +117,10 @@ def test_no_module_is_over_500_lines() -> None:
         if lines > MAX_MODULE_LINES and rel not in LONG_MODULES:
             long[rel] = lines
     assert not long, f"modules over {MAX_MODULE_LINES} lines (split them by concept): {long}"
+
+
+def test_the_package_never_imports_the_experiments() -> None:
+    """``experiments/`` is not installed: a package module that imported it would break."""
+    for path in PKG.rglob("*.py"):
+        for name in _imports(path):
+            assert name.split(".")[0] != "experiments", f"{path}: imports {name}"

@@ -31,7 +31,8 @@ import time
 import numpy as np
 
 from bvr_nodes.training.env import HeadingEnv
-from bvr_nodes.training.ppo import Args, env_config, train
+from bvr_nodes.training.ppo import Args, train
+from bvr_nodes.training.ppo_args import env_config
 
 PHASE1 = {"variant": "php_row", "total_timesteps": 2_000_000, "minibatch_size": 250,
           "init_logstd": -0.5, "heading_shaping": 300.0, "torch_threads": 1,

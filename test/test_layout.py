@@ -104,6 +104,7 @@ MAX_MODULE_LINES = 500
 #: Modules allowed over the limit for now, each with why: other work is editing them, so they
 #: are split once it has landed (take a module off this list when it is split).
 LONG_MODULES = {
+    "core/simulation/world.py": "the world (the team picture just landed), being edited by other work",
     "nodes/simulator_node.py": "the simulator node, being edited by other work",
     "core/tactics/doctrines.py": "the rule opponents, being edited by other work",
 }

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from bvr_nodes.core.common.bounded_yaml import ConfigError, cut, load_yaml, shown
+from bvr_nodes.core.common.team import TeamConfig
 
 #: Most aircraft in one scenario: each AI aircraft is three node processes (situation,
 #: tactics, actor), so 16 already make a graph of ~50 processes.
@@ -350,6 +351,7 @@ class Scenario:
     | weapons | - | :class:`WeaponsConfig` (the missile) |
     | sensors | - | :class:`SensorsConfig` |
     | rules | - | :class:`RulesConfig` (rack, launch cue, operational area) |
+    | team | - | :class:`~bvr_nodes.core.common.team.TeamConfig` (coalition datalink, target sorting, team outcome) |
     """
 
     aircraft: tuple[AircraftConfig, ...]
@@ -367,6 +369,7 @@ class Scenario:
     weapons: WeaponsConfig = field(default_factory=WeaponsConfig)
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
     rules: RulesConfig = field(default_factory=RulesConfig)
+    team: TeamConfig = field(default_factory=TeamConfig)
 
     def __post_init__(self) -> None:
         names = [a.name for a in self.aircraft]

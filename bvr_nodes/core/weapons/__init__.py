@@ -11,4 +11,5 @@ the rooms, lowest first: common, flight, sensing, weapons, tactics, simulation).
 | :mod:`~bvr_nodes.core.weapons.missile_state` | What the missile bank reports | ``MissileState``, ``MissileEvent`` |
 | :mod:`~bvr_nodes.core.weapons.seeker` | The seeker, the Doppler notch and the end of a flight | ``J3``, ``detail_value``, ``SeekerEndgame`` |
 | :mod:`~bvr_nodes.core.weapons.warhead` | The kill probability and its seeded draw | ``kill_probability``, ``survival_draw`` |
+| :mod:`~bvr_nodes.core.weapons.sorting` | Target sorting: per coalition, whom each aircraft engages, from the aircraft's own pictures | ``GUIDING_BONUS``, ``BLOCKED_PENALTY``, ``score``, ``assign`` |
 """

@@ -11,6 +11,7 @@ topics. Every name is re-exported here (``convert.state_to_odom``, ``convert.enc
 | :class:`~bvr_nodes.core.flight.aircraft.AircraftState` | ``sensor_msgs/JointState`` | :func:`state_to_joint_state`, :func:`joint_state_to_state` |
 | :class:`~bvr_nodes.core.flight.aircraft.Command` | ``sensor_msgs/Joy`` | :func:`joy_to_command`, :func:`command_to_joy`, :func:`joy_fire` |
 | :class:`~bvr_nodes.core.sensing.sensors.SensorReport` | ``sensor_msgs/JointState`` | :func:`sensor_report_to_joint_state`, :func:`joint_state_to_sensor_report` |
+| an aircraft's picture (:meth:`~bvr_nodes.core.simulation.world.World.tracks_report`) | ``std_msgs/String`` (JSON) | :func:`tracks_to_string`, :func:`string_to_tracks` |
 | any named float vector | ``sensor_msgs/JointState`` | :func:`named_vector_to_joint_state`, :func:`joint_state_to_dict` |
 | aircraft and missiles | ``visualization_msgs/Marker`` | :func:`aircraft_markers`, :func:`update_aircraft_markers`, :func:`missile_marker`, :func:`delete_marker` |
 | pre-serialised hot-path messages | CDR ``bytes`` for ``Publisher.publish`` | :class:`PreSerialized`, :func:`odom_encoder`, :func:`encode_odom`, :func:`joint_state_encoder`, :func:`clock_encoder` (and :func:`parse_clock`) |
@@ -79,8 +80,10 @@ from bvr_nodes.nodes.convert.messages import (
     state_to_joint_state,
     state_to_odom,
     step_to_ns,
+    string_to_tracks,
     time_to_ns,
     time_to_seconds,
+    tracks_to_string,
     update_aircraft_markers,
 )
 
@@ -136,7 +139,9 @@ __all__ = [
     "state_to_joint_state",
     "state_to_odom",
     "step_to_ns",
+    "string_to_tracks",
     "time_to_ns",
     "time_to_seconds",
+    "tracks_to_string",
     "update_aircraft_markers",
 ]

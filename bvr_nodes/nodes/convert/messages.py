@@ -12,6 +12,7 @@ plane at the origin; over a 100 km arena the two differ by less than 0.5 deg.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import fields
@@ -19,6 +20,7 @@ from dataclasses import fields
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState, Joy
+from std_msgs.msg import String
 from visualization_msgs.msg import Marker
 
 from bvr_nodes.core.common import frames
@@ -266,6 +268,32 @@ def joint_state_to_sensor_report(msg: JointState) -> SensorReport:
     if len(msg.name) != len(msg.position):
         raise ValueError(f"{len(msg.name)} names but {len(msg.position)} positions")
     return SensorReport.from_floats(msg.name, msg.position)
+
+
+# --- tracks ----------------------------------------------------------------------------------
+
+def tracks_to_string(report: Mapping, stamp_ns: int) -> String:
+    """``<ac>/tracks``: the picture as JSON, with ``stamp_ns`` (String has no header; NaN and
+    infinities as ``null``, which strict JSON readers accept)."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [clean(x) for x in v]
+        return v
+
+    return String(data=json.dumps({"stamp_ns": int(stamp_ns), **clean(dict(report))},
+                                  allow_nan=False))
+
+
+def string_to_tracks(msg: String) -> dict:
+    """Inverse of :func:`tracks_to_string` (``ValueError`` on anything but its JSON object)."""
+    data = json.loads(msg.data)
+    if not isinstance(data, dict) or not isinstance(data.get("tracks"), list):
+        raise ValueError("<ac>/tracks: expected a JSON object with a 'tracks' list")  # noqa: TRY004
+    return data
 
 
 # --- markers ---------------------------------------------------------------------------------

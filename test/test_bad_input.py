@@ -21,7 +21,8 @@ import pytest
 import torch
 
 from bvr_nodes.analysis.acmi import main as acmi_main
-from bvr_nodes.analysis.report import Engagement, Series, plot_flight
+from bvr_nodes.analysis.bag_reader import Engagement, Series
+from bvr_nodes.analysis.report_plots import plot_flight
 from bvr_nodes.core.common.config import ConfigError, load_scenario
 from bvr_nodes.core.flight.policy import ActorCritic, ModelLoadError, load_actor, save_actor
 
@@ -130,7 +131,7 @@ def test_load_yaml_bounds_the_parse_and_names_the_line(tmp_path: Path, text: str
 
 
 def test_a_file_just_under_the_cap_is_read(tmp_path: Path) -> None:
-    from bvr_nodes.core.common.config import MAX_CONFIG_BYTES, load_yaml
+    from bvr_nodes.core.common.bounded_yaml import MAX_CONFIG_BYTES, load_yaml
 
     path = tmp_path / "s.yaml"
     path.write_text("seed: 3\n" + "#\n" * ((MAX_CONFIG_BYTES - 8) // 2))
@@ -161,7 +162,7 @@ def test_error_messages_never_format_a_huge_value(tmp_path: Path, text: str) -> 
 
 
 def test_shown_cuts_values() -> None:
-    from bvr_nodes.core.common.config import MAX_SHOWN_CHARS, shown
+    from bvr_nodes.core.common.bounded_yaml import MAX_SHOWN_CHARS, shown
 
     assert shown("abc") == "'abc'"
     assert len(shown("x" * 10**6)) <= MAX_SHOWN_CHARS
@@ -256,7 +257,7 @@ def test_acmi_refuses_a_bad_record_on_one_line(tmp_path: Path,
 
 
 def test_break_at_wraps_inserts_nan_and_keeps_every_sample() -> None:
-    from bvr_nodes.analysis.report import break_at_wraps
+    from bvr_nodes.analysis.report_plots import break_at_wraps
 
     t = np.arange(8.0)
     deg = np.array([350.0, 355.0, 359.0, 2.0, 6.0, 358.0, -1.0, 10.0])  # -1 is 359
@@ -294,7 +295,7 @@ def test_flight_plot_draws_a_wrapping_heading(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- bvr-engage start-up values
 
 def _scenario_with(tmp_path: Path, old: str, new: str, name: str) -> Path:
-    from bvr_nodes.nodes import share_path
+    from bvr_nodes.paths import share_path
 
     text = share_path("config", "scenario_default.yaml").read_text()
     assert old in text

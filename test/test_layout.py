@@ -15,10 +15,14 @@ PKG = Path(__file__).resolve().parents[1] / "bvr_nodes"
 ROS = {"rclpy", "rosidl_runtime_py", "builtin_interfaces", "std_msgs", "sensor_msgs", "nav_msgs",
        "geometry_msgs", "rosgraph_msgs", "visualization_msgs", "rcl_interfaces"}
 #: Layers, lowest first: a layer imports only layers before it (``models`` is data only,
-#: ``bag_repair`` reads and rebuilds rosbag2 files for the recorder and the report, ``live``
-#: builds what the live viewer nodes send and the ACMI lines the file export shares).
-LAYERS = ("models", "core", "bag_repair", "live", "nodes", "training", "analysis",
+#: ``paths`` finds the installed data and executables, ``bags`` reads and rebuilds
+#: rosbag2 files for the recorder and the report, ``live`` builds what the live viewer nodes
+#: send and the ACMI lines the file export shares).
+LAYERS = ("models", "paths", "core", "bags", "live", "nodes", "training", "analysis",
           "orchestrator")
+#: Layers that run without a ROS graph: they never import the node adapters or the
+#: orchestrator (the ROS-free helpers they share live in the layers below ``nodes``).
+OFFLINE = ("training", "analysis")
 
 
 def _imports(path: Path) -> list[str]:
@@ -79,3 +83,45 @@ def test_the_live_helpers_never_import_ros() -> None:
     for path in (PKG / "live").rglob("*.py"):
         for name in _imports(path):
             assert name.split(".")[0] not in ROS, f"{path}: imports {name}"
+
+
+def test_training_and_analysis_import_neither_nodes_nor_the_orchestrator() -> None:
+    for layer in OFFLINE:
+        for path in (PKG / layer).rglob("*.py"):
+            for name in _imports(path):
+                assert not name.startswith(("bvr_nodes.nodes", "bvr_nodes.orchestrator")), \
+                    f"{path} ({layer}) imports {name}"
+                assert name.split(".")[0] not in ROS, f"{path} ({layer}) imports {name}"
+
+
+def test_the_share_folder_lookup_imports_no_ros() -> None:
+    for name in _imports(PKG / "paths.py"):
+        assert name.split(".")[0] not in ROS and not name.startswith("bvr_nodes"), name
+
+
+#: Most lines in one module of the package: a module holds one concept (CONTRIBUTING.md).
+MAX_MODULE_LINES = 500
+#: Modules allowed over the limit for now, each with why: other work is editing them, so they
+#: are split once it has landed (take a module off this list when it is split).
+LONG_MODULES = {
+    "core/simulation/world.py": "the world (the team picture just landed), being edited by other work",
+    "nodes/simulator_node.py": "the simulator node, being edited by other work",
+    "core/tactics/doctrines.py": "the rule opponents, being edited by other work",
+}
+
+
+def test_no_module_is_over_500_lines() -> None:
+    long = {}
+    for path in PKG.rglob("*.py"):
+        rel = path.relative_to(PKG).as_posix()
+        lines = len(path.read_text(encoding="utf-8").splitlines())
+        if lines > MAX_MODULE_LINES and rel not in LONG_MODULES:
+            long[rel] = lines
+    assert not long, f"modules over {MAX_MODULE_LINES} lines (split them by concept): {long}"
+
+
+def test_the_package_never_imports_the_experiments() -> None:
+    """``experiments/`` is not installed: a package module that imported it would break."""
+    for path in PKG.rglob("*.py"):
+        for name in _imports(path):
+            assert name.split(".")[0] != "experiments", f"{path}: imports {name}"

@@ -18,7 +18,9 @@ exactly the nodes listed here (``wait_for_nodes``) before step 0, so the launch 
 matter and the same seed gives the same engagement. Discovery is limited to this host, as
 ``bvr-engage`` does; choose a free ``ROS_DOMAIN_ID`` yourself. ``bvr-engage`` adds what a
 launch file cannot: per-round seeds, summaries, Table 5 and supervision; prefer it for
-experiments. ``SEAT_NODES`` must equal ``bvr_nodes.orchestrator.SEAT_NODES`` (a test checks).
+experiments. ``SEAT_NODES`` is the seat registry's graph
+(``bvr_nodes.core.tactics.seats.launch_seat_nodes()``), written out so that ``ros2 launch``
+needs none of the package's dependencies; ``test/test_launch_file.py`` checks it equals it.
 """
 
 from launch import LaunchDescription

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from bvr_nodes import orchestrator as orch
+from bvr_nodes.core.tactics import seats
 
 pytestmark = pytest.mark.unit
 
@@ -38,6 +39,14 @@ def test_launch_file_starts_the_orchestrators_graph() -> None:
             continue
         assert tuple(seats[seat]) == tuple(nodes), seat
     assert set(seats) - set(orch.SEAT_NODES) <= {"external"}
+
+
+def test_the_launch_files_seats_are_the_registrys() -> None:
+    """The launch file writes the registry's graph out: every seat but ``human`` (it needs the
+    orchestrator's terminal), with the same nodes, and the registry's red seat."""
+    assert {k: tuple(v) for k, v in _literal("SEAT_NODES").items()} == seats.launch_seat_nodes()
+    assert _literal("RED_SEAT") == seats.RED_SEAT
+    assert set(seats.SEATS) - set(_literal("SEAT_NODES")) == {"human"}
 
 
 def test_the_launch_file_is_installed() -> None:

@@ -8,7 +8,9 @@ Rounds come in pairs on one start geometry: game ``g`` of a pairing starts where
 first seat red in even games and blue in odd ones. So each geometry is flown with both colour
 assignments, and every pairing meets the same geometries: a result is not a geometry artefact.
 
-Seats (:data:`SEATS`; each flies the same actor, sensors and setpoint interface):
+Seats (:data:`SEATS`, the tactic policies of the seat registry
+:mod:`~bvr_nodes.core.tactics.seats`; each flies the same actor, sensors and setpoint
+interface):
 
 | seat | tactics |
 | --- | --- |
@@ -72,8 +74,8 @@ from bvr_nodes.core.simulation.runner import (
     make_controller,
     run_engagement,
 )
-from bvr_nodes.core.tactics.doctrine_family import MEMBERS
-from bvr_nodes.core.tactics.doctrines import DOCTRINES, DoctrineConfig, keep_in_radius_m
+from bvr_nodes.core.tactics import seats as _seats
+from bvr_nodes.core.tactics.doctrines import DoctrineConfig, keep_in_radius_m
 from bvr_nodes.core.tactics.expert import THREAT_VARIANTS
 from bvr_nodes.core.tactics.maneuvers import ManeuverConfig, load_maneuver_config
 from bvr_nodes.core.tactics.tactic_tables import (
@@ -87,9 +89,10 @@ from bvr_nodes.core.weapons.engagement import DESTROYED, OPERATOR_ERROR, OUT_OF_
 from bvr_nodes.models import default_actor_path, model_path
 from bvr_nodes.training.parallel import map_jobs, single_thread_torch
 
-SEATS: tuple[str, ...] = ("bayes", "expert", *DOCTRINES, *MEMBERS)
+#: The named seats: the registry's tactic policies (:mod:`bvr_nodes.core.tactics.seats`).
+SEATS: tuple[str, ...] = _seats.POLICIES
 #: The round robin without ``--seats``: the AI, its teacher and the named doctrines.
-DEFAULT_SEATS: tuple[str, ...] = ("bayes", "expert", *DOCTRINES)
+DEFAULT_SEATS: tuple[str, ...] = _seats.ROUND_ROBIN_SEATS
 FORMAT = "bvr_nodes.tournament"
 VERSION = 1
 RAY_HINT = "Ray is not installed: pip install -r requirements-ray.txt"

@@ -36,31 +36,24 @@ import yaml
 
 from bvr_nodes.core.common.config import ConfigError, Scenario, from_dict
 from bvr_nodes.core.simulation.geometry import GeometryConfig, random_aircraft
-from bvr_nodes.core.tactics.doctrine_family import MEMBERS
-from bvr_nodes.core.tactics.doctrines import DOCTRINES, keep_in_radius_m
+from bvr_nodes.core.tactics import seats as _seats
+from bvr_nodes.core.tactics.doctrines import keep_in_radius_m
 from bvr_nodes.core.tactics.tactic_tables import runtime_path
 from bvr_nodes.models import default_actor_path, model_path
 
 #: Rule opponents nobody fitted the AI to (:mod:`bvr_nodes.core.tactics.doctrines`), and the
 #: parametric family's league, validation and test members (``league-0``, ...).
-DOCTRINE_SEATS: tuple[str, ...] = (*DOCTRINES, *MEMBERS)
-SEATS: tuple[str, ...] = ("expert", "bayes", *DOCTRINE_SEATS, "human", "scripted", "external")
+#: The seats, their nodes and flags are the registry's (:mod:`bvr_nodes.core.tactics.seats`).
+DOCTRINE_SEATS: tuple[str, ...] = _seats.DOCTRINE_SEATS
+SEATS: tuple[str, ...] = _seats.ENGAGE_SEATS
 #: The red coalition's seat (the AI under test).
-RED_SEAT = "bayes"
+RED_SEAT = _seats.RED_SEAT
 
 
 #: Nodes of each seat, in start order.
-SEAT_NODES: dict[str, tuple[str, ...]] = {
-    "expert": ("situation_node", "tactics_node", "actor_node"),
-    "bayes": ("situation_node", "tactics_node", "actor_node"),
-    **{d: ("situation_node", "tactics_node", "actor_node") for d in DOCTRINE_SEATS},
-    "scripted": ("actor_node",),
-    "human": ("teleop_node",),
-    # The seat's setpoints come from any ROS node the user starts (docs: external seat).
-    "external": ("actor_node",),
-}
+SEAT_NODES: dict[str, tuple[str, ...]] = _seats.seat_nodes()
 #: Seats whose actor flies ``<ac>/setpoint`` from a tactics layer (primed, waited for).
-TACTICAL_SEATS = ("expert", "bayes", *DOCTRINE_SEATS, "external")
+TACTICAL_SEATS: tuple[str, ...] = _seats.TACTICAL_SEATS
 #: Subscription depth of the recorder: it is not in the lockstep loop and may fall behind a
 #: fast graph; a deep queue buffers a whole engagement (3000 steps) instead of dropping.
 RECORDER_QUEUE_DEPTH = 10000
@@ -344,10 +337,10 @@ def node_parameters(nodes: Iterable[NodeSpec], scenario: dict[str, Any], opts: E
             values["policy"] = n.seat
             # The keep-in circle of the doctrines, and of a learnt network's keep-in and
             # disengage: this round's area.
-            if n.seat in (*DOCTRINE_SEATS, "bayes", "expert"):
+            if n.seat in _seats.POLICIES:
                 values["area_radius_m"] = float(keep_in_radius_m(
                     from_dict(Scenario, scenario).rules))
-            if n.seat == "bayes":
+            if n.seat in _seats.NETWORK_SEATS:
                 values["network_path"] = str(Path(opts.network).resolve())
         elif n.exe == "actor_node":
             model = "pid" if n.seat == "scripted" or opts.actor_model == "pid" \
@@ -395,7 +388,7 @@ def check_artifacts(seats: dict[str, str], opts: EngageOptions,
             if model not in known:
                 raise ConfigError(f"{opts.scenario}: aircraft[{i}].model: JSBSim has no "
                                   f"aircraft model {model!r} (this project flies 'f16')")
-    if "bayes" in seats.values():
+    if any(s in _seats.NETWORK_SEATS for s in seats.values()):
         if not Path(opts.network).is_file():
             raise ConfigError(f"--network: {opts.network} does not exist (fit one with "
                               "bvr-train-tactics)")

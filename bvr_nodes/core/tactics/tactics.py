@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from bvr_nodes.core.sensing.situation import Situation
-from bvr_nodes.core.tactics import doctrine_family, doctrines, expert
+from bvr_nodes.core.tactics import doctrines, expert, seats
 from bvr_nodes.core.tactics.maneuvers import (
     MANEUVER_NAMES,
     MANEUVERS,
@@ -61,7 +61,9 @@ from bvr_nodes.core.tactics.maneuvers import (
 )
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
 
-POLICIES: tuple[str, ...] = ("bayes", "expert", *doctrines.DOCTRINES, *doctrine_family.MEMBERS)
+#: The policies a :class:`Tactician` flies: the registry's seats that are no graph-only seat
+#: (:mod:`bvr_nodes.core.tactics.seats`).
+POLICIES: tuple[str, ...] = seats.POLICIES
 NS_PER_S = 1_000_000_000
 #: Limits of the gate parameters (the node declares the same ranges).
 DECISION_PERIOD_RANGE_S = (0.0, 600.0)

@@ -13,12 +13,18 @@ the same seed), one after the other on the same machine, alternating the two lay
 | start-up | first child launched -> step 0 | - |
 | same events | the crew round's event log equals the per-process round's | - |
 
+``--baseline DIR``: every case is also flown by the code of another checkout (``DIR``, e.g.
+``git archive main | tar -x -C DIR``; its ``bvr_nodes`` first on ``PYTHONPATH`` and its own
+``config/`` scenario), right after this checkout's, so a before / after pair shares the
+machine's load; the 1v1's event logs must then be equal (the team layer leaves a 1v1 alone).
+
 The machine is shared: the load average is printed with the figures.
 
 Usage::
 
     .venv/bin/python bench/engagement_teams.py                     # 120 s each, no recorder
     .venv/bin/python bench/engagement_teams.py --max-time 300 --record
+    .venv/bin/python bench/engagement_teams.py --layouts crew --baseline /tmp/main_tree
 """
 
 from __future__ import annotations
@@ -41,10 +47,16 @@ CASES = (("1v1", "scenario_default.yaml"), ("2v2", "scenario_2v2.yaml"),
 TARGETS = {"rtf": 15.0, "rss_mib": 3072.0}
 
 
-def one_round(cmd: list[str], out: Path) -> tuple[dict, list[dict]] | None:
-    """One ``bvr-engage`` round: (summary, events), or ``None`` (its stderr printed)."""
+def one_round(cmd: list[str], out: Path, code: str | None = None
+              ) -> tuple[dict, list[dict]] | None:
+    """One ``bvr-engage`` round: (summary, events), or ``None`` (its stderr printed);
+    ``code``: a checkout whose ``bvr_nodes`` runs instead of this one's."""
+    env = dict(os.environ)
+    if code is not None:
+        env["PYTHONPATH"] = os.pathsep.join(
+            [str(Path(code).resolve()), *filter(None, [env.get("PYTHONPATH")])])
     done = subprocess.run(cmd + ["--out", str(out)], capture_output=True, text=True,
-                          check=False)
+                          check=False, env=env)
     if done.returncode != 0:
         print(done.stderr[-3000:], file=sys.stderr)
         return None
@@ -60,7 +72,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cases", default="1v1,2v2,4v4", help="comma-separated, of 1v1,2v2,4v4")
     ap.add_argument("--layouts", default="processes,crew",
                     help="comma-separated, of processes (a process per node) and crew")
+    ap.add_argument("--baseline", type=Path, default=None, metavar="DIR",
+                    help="also fly every case with the code of this checkout (module doc)")
     args = ap.parse_args(argv)
+    if args.baseline is not None and not (args.baseline / "bvr_nodes").is_dir():
+        ap.error(f"--baseline: {args.baseline} holds no bvr_nodes package")
     os.environ.setdefault("JSBSIM_DEBUG", "0")
     actor = default_actor_path() if os.path.isfile(default_actor_path()) else "pid"
     base = [str(Path(sys.executable).with_name("bvr-engage")), "--seed", str(args.seed),
@@ -76,17 +92,26 @@ def main(argv: list[str] | None = None) -> int:
         for label, file in cases:
             logs = {}
             for layout in layouts:
-                cmd = base + ["--scenario", str(share_path("config", file))]
-                cmd += ["--crew"] if layout == "crew" else []
-                r = one_round(cmd, Path(tmp) / f"{label}_{layout}")
-                if r is None:
-                    return 1
-                s, events = r
-                logs[layout] = deterministic_events(events)[1:-1]
-                rows.append((label, layout, s, len(s["peak_rss_mb"])))
-            same = len({json.dumps(v) for v in logs.values()}) == 1
+                for code in ("this", "baseline") if args.baseline else ("this",):
+                    where = (share_path("config", file) if code == "this"
+                             else args.baseline / "config" / file)
+                    cmd = base + ["--scenario", str(where)]
+                    cmd += ["--crew"] if layout == "crew" else []
+                    r = one_round(cmd, Path(tmp) / f"{label}_{layout}_{code}",
+                                  None if code == "this" else str(args.baseline))
+                    if r is None:
+                        return 1
+                    s, events = r
+                    logs[layout, code] = json.dumps(deterministic_events(events)[1:-1])
+                    name = layout if code == "this" else f"{layout}, baseline"
+                    rows.append((label, name, s, len(s["peak_rss_mb"])))
+            same = len({v for (_l, c), v in logs.items() if c == "this"}) == 1
             rows.append((label, "same", same, 0))
+            if args.baseline:
+                rows.append((label, "same as baseline", len(set(logs.values())) == 1, 0))
     print("command: " + shlex.join([sys.executable, *sys.argv]))
+    if args.baseline:
+        print(f"baseline: the code in {args.baseline}")
     print(f"red bayes vs blue expert, actor {actor}, seed {args.seed}, {args.max_time:g} s "
           f"sim each; recorder {'on' if args.record else 'off'}; load average "
           f"{load_before:.1f} before, {os.getloadavg()[0]:.1f} after, on {os.cpu_count()} "
@@ -101,9 +126,13 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"| {label} | same event log in every layout | | {'yes' if s else 'NO'} "
                       "| | | | |")
             continue
+        if layout == "same as baseline":
+            print(f"| {label} | same event log as the baseline | | {'yes' if s else 'no'} "
+                  "| | | | |")
+            continue
         rtf, rss = s["real_time_factor"], s["graph_peak_rss_mb"]
         verdict = ""
-        if label == "4v4":
+        if label == "4v4" and "baseline" not in layout:
             ok = rtf >= TARGETS["rtf"] and rss <= TARGETS["rss_mib"]
             verdict = (f">= x{TARGETS['rtf']:.0f}, <= {TARGETS['rss_mib']:.0f} MiB: "
                        f"{'met' if ok else 'NOT met'}")

@@ -63,5 +63,6 @@ team:
   datalink_range_m: 150000.0  # wingmen share tracks up to this far apart
   datalink_latency_s: 1.0     # a shared track arrives 1 s late (dead-reckoned)
   wingman_shots_on_supported: false  # one shooter per target while its shot is supported
+  sort_period_s: 1.0          # the sorting runs each second (at once when it is stale)
   end_when_spent: true        # decided once a side is out of missiles and disengaged
   disengage_range_m: 60000.0

@@ -100,6 +100,47 @@ def test_sorting_spreads_a_line_over_the_opposing_line() -> None:
     assert [w.assigned(n).target for n in w.members["blue"]] == ["red1", "red2", "red3", "red4"]
 
 
+def _entering(period_s: float) -> tuple[World, list[tuple[float, str | None]]]:
+    """red (radar 80 km) holds blue1 50 km ahead, flying away; blue2 and blue3 close head-on
+    from 84 km and enter the radar at about 6.7 s: nose-on, they outscore the cold blue1.
+    red2, 20 km behind and facing away, only has red's tracks (a coalition to sort)."""
+    w = World(_scenario([_ac("red", "red", 0, 0, 90), _ac("red2", "red", -20, 0, 270),
+                         _ac("blue1", "blue", 50, 0, 90),
+                         _ac("blue2", "blue", 84, 2, 270), _ac("blue3", "blue", 84, -2, 270)],
+                        {"sort_period_s": period_s, "keep_target_bonus": 0.0}))
+    seen = []
+    for _ in range(round(12.0 / AGENT_DT_S)):
+        _fly(w, 1)
+        a = w.assigned("red")
+        seen.append((round(w.time_s, 6), None if a is None else a.target))
+    return w, seen
+
+
+def test_the_sorting_runs_at_its_period_and_holds_its_assignment_between() -> None:
+    _, every_step = _entering(AGENT_DT_S)
+    entry = next(t for t, target in every_step if target != "blue1")
+    assert 6.0 < entry < 8.0, every_step
+    # Sorted each step, red turns to a nose-on newcomer at once; with a 10 s period it keeps
+    # blue1 (still in its picture) until the sorting at 10 s.
+    w, held = _entering(10.0)
+    assert all(target == "blue1" for t, target in held if t < 10.0 - 1e-9), held
+    assert dict(held)[10.0] in ("blue2", "blue3")
+    assert {p.target for p in w.picture("red")} == {"blue1", "blue2", "blue3"}
+
+
+def test_a_stale_assignment_is_sorted_again_at_once() -> None:
+    # Without blue1, red (and red2, facing away) have no target until blue2 and blue3 enter:
+    # the sorting of 0 s is stale then, and red's first track is sorted on the step it appears.
+    w = World(_scenario([_ac("red", "red", 0, 0, 90), _ac("red2", "red", -20, 0, 270),
+                         _ac("blue2", "blue", 84, 2, 270),
+                         _ac("blue3", "blue", 84, -2, 270)], {"sort_period_s": 30.0}))
+    assert w.assigned("red") is None
+    while not w.picture("red"):
+        _fly(w, 1)
+    assert 6.0 < w.time_s < 8.0
+    assert w.assigned("red") is not None and w.assigned("red").source == RADAR
+
+
 def _two_on_one(team: dict) -> World:
     # blue1 and blue2 side by side, both tracking red 30 km ahead; no launch interval issue.
     return World(_scenario([_ac("red", "red", 0, 0, 90), _ac("blue1", "blue", 30, 1, 270),

@@ -18,6 +18,7 @@ module imports this one), so the field limits are written as ``from_dict`` reads
 | threat_weight | - | sorting score: weight of how much a target threatens the aircraft (closing, pointing at it, near) |
 | shot_weight | - | sorting score: weight of the shot quality (own radar track, inside the launch zone, near the nose) |
 | keep_target_bonus | - | sorting score: bonus for the target assigned the step before (no flip-flop between equal targets) |
+| sort_period_s | s | the sorting runs every this long (whole 0.2 s steps, at least one) and holds its assignment between; it runs at once when the held one is stale (a held target left the picture, an aircraft without a target has tracks, a coalition member is lost, a shot in progress starts or ends) |
 | end_when_spent | - | decide the round when every coalition still flying is out of missiles (none left, none in flight) and disengaged |
 | disengage_range_m | m | a coalition out of missiles is disengaged when no live opponent with missiles is this close to any of its aircraft |
 """
@@ -46,6 +47,9 @@ class TeamConfig:
     threat_weight: float = field(default=1.0, metadata=_limits(0.0, 100.0))
     shot_weight: float = field(default=1.0, metadata=_limits(0.0, 100.0))
     keep_target_bonus: float = field(default=0.3, metadata=_limits(0.0, 100.0))
+    # A section re-sorts on the flight lead's call, not at 5 Hz: 1 s holds an assignment long
+    # enough to matter and costs a fifth of the per-step sorting (the launch-zone lookups).
+    sort_period_s: float = field(default=1.0, metadata=_limits(0.0, 60.0))
     # Off by default: a 1v1 (and every shipped figure) ends as it always did.
     end_when_spent: bool = False
     # Beyond the launch-zone table's R_max at altitude against a cold target: out of reach.

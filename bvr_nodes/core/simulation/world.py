@@ -36,7 +36,7 @@ the only target, the team outcome keys are off by default).
 | --- | --- |
 | radar | every opponent inside own radar limits is a track (drawn in scenario order, as before) |
 | picture | own tracks plus the wingmen's, late (:class:`~bvr_nodes.core.sensing.datalink.Datalink`): :meth:`World.picture` |
-| assigned target | :func:`~bvr_nodes.core.weapons.sorting.assign` per coalition: :meth:`World.assigned`; the report's ``target_*`` describe it (own radar's track, else the shared one with ``radar_track`` 0); a launch goes to it and needs own radar's track of it |
+| assigned target | :func:`~bvr_nodes.core.weapons.sorting.assign` per coalition every ``team.sort_period_s`` (at once when the held assignment is stale), held between as each step's track of the held target: :meth:`World.assigned`; the report's ``target_*`` describe it (own radar's track, else the shared one with ``radar_track`` 0); a launch goes to it and needs own radar's track of it |
 | fire discipline | with ``team.wingman_shots_on_supported`` off, a launch at a target under a wingman's shot in progress is refused (``launch_denied``, reason ``target under a wingman's shot``) and its launch cue is off |
 | threats | RWR: every opponent whose radar tracks us; the shot belief's emitter range: own nearest track of such an emitter |
 | missile support | an aircraft's radar supports its missiles at its assigned target (the sorting keeps an aircraft on the target it guides) |
@@ -140,6 +140,7 @@ class World:
         #: A team scenario: some coalition has two or more aircraft (the outcome adds kills).
         self.teams = any(len(m) > 1 for m in self.members.values())
         self.datalink = Datalink(self.names, self.coalition, scenario.team, AGENT_DT_S)
+        self._sort_steps = max(1, round(scenario.team.sort_period_s / AGENT_DT_S))
         self.step_count = 0
         self.reset()
 
@@ -183,6 +184,9 @@ class World:
         self._beliefs = {n: ShotBelief(params) for n in self.names}
         self.datalink.reset()
         self._target_of: dict[str, str | None] = dict.fromkeys(self.names)  # sorting, last step
+        # Per coalition, what its last sorting ran on (live members, guiding, blocked): the
+        # assignment is held between sortings only while this is unchanged.
+        self._sort_basis: dict[str, tuple] = {}
         self._kills = dict.fromkeys(self.names, 0)
         # Shots in progress at each target: launcher names (sorting module), and those of the
         # step under way (two wingmen pulling the trigger in one step).
@@ -420,9 +424,16 @@ class World:
                         found.append(tr)
             own_tracks[name] = found
         self._own_tracks = own_tracks
+        # Who tracks whom, once a step (the RWR of every aircraft reads it), scenario order.
+        self._emitters: dict[str, list[str]] = {n: [] for n in self.names}
+        for o, trs in own_tracks.items():
+            if self.alive[o]:
+                for tr in trs:
+                    self._emitters[tr.target].append(o)
         self._pictures = self.datalink.pictures(own_tracks, self.states, self.alive)
         self._shots = self._shots_in_progress(own_tracks)
         self._assigned: dict[str, PictureTrack | None] = dict.fromkeys(self.names)
+        guiding = self._guiding()
         for side in self.sides:
             live = [n for n in self.members[side] if self.alive[n]]
             if not live:
@@ -432,13 +443,15 @@ class World:
                 picture = self._pictures[live[0]]
                 self._assigned[live[0]] = picture[0] if picture else None
                 continue
-            guiding = {n: {self.names[int(bank.target[k])] for k in
-                           np.flatnonzero((bank.owner == self._index[n]) & ~bank.locked)}
-                       for n in live} if bank.n else {}
-            self._assigned.update(assign(
-                live, self.states, self._pictures, self._target_of, guiding,
-                {n: self._blocked(n) for n in live}, cfg.radar_range_m, rules, self.zones,
-                self.scenario.team))
+            mine = {n: frozenset(guiding.get(n, ())) for n in live}
+            blocked = {n: self._blocked(n) for n in live}
+            basis = (tuple(live), mine, {n: frozenset(b) for n, b in blocked.items()})
+            held = self._held(live) if basis == self._sort_basis.get(side) else None
+            if held is None or self.step_count % self._sort_steps == 0:
+                held = assign(live, self.states, self._pictures, self._target_of, mine,
+                              blocked, cfg.radar_range_m, rules, self.zones, self.scenario.team)
+                self._sort_basis[side] = basis
+            self._assigned.update(held)
         self._target_of = {n: None if a is None else a.target for n, a in self._assigned.items()}
         self._tracks: dict[str, RadarTrack | None] = {
             n: a.track if a is not None and a.source == RADAR else None
@@ -481,6 +494,35 @@ class World:
                 self._threat(name, own, own_tracks[name], math.isfinite(mwr)),
                 radar=track is not None)
 
+    def _guiding(self) -> dict[str, set[str]]:
+        """Per launcher, the targets of its missiles that need its track (seeker not locked)."""
+        bank = self.bank
+        out: dict[str, set[str]] = {}
+        if bank.n:
+            for o, t, locked in zip(bank.owner.tolist(), bank.target.tolist(),
+                                    bank.locked.tolist()):
+                if not locked:
+                    out.setdefault(self.names[o], set()).add(self.names[t])
+        return out
+
+    def _held(self, live: list[str]) -> dict[str, PictureTrack | None] | None:
+        """The last sorting's targets of ``live`` as this step's tracks of them, or ``None``
+        when that assignment is stale (a held target left the picture, or an aircraft without
+        one now has tracks): then the sorting runs now, off its period."""
+        out: dict[str, PictureTrack | None] = {}
+        for n in live:
+            target, picture = self._target_of[n], self._pictures[n]
+            if target is None:
+                if picture:
+                    return None
+                out[n] = None
+                continue
+            pt = next((p for p in picture if p.target == target), None)
+            if pt is None:
+                return None
+            out[n] = pt
+        return out
+
     def _shots_in_progress(self, own_tracks: dict[str, list[RadarTrack]]) -> dict[str, set[str]]:
         """Target → launchers of missiles at it whose seeker is locked or whose launcher is
         alive and holds the target on radar (:mod:`~bvr_nodes.core.weapons.sorting`)."""
@@ -499,8 +541,7 @@ class World:
         every opponent whose radar tracks it, the launch indications, own nearest track of
         such an emitter."""
         t, cfg = self.time_s, self.scenario.sensors
-        emitters = [o for o, trs in self._own_tracks.items()
-                    if self.alive[o] and any(tr.target == name for tr in trs)]
+        emitters = self._emitters[name]
         track = min((tr for tr in tracks if tr.target in emitters),
                     key=lambda tr: tr.range_m, default=None)
         rwr_bearing = sensors.nearest_bearing(

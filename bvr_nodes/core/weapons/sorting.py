@@ -1,8 +1,10 @@
 """Target sorting: per coalition, whom each aircraft engages, from the aircraft's own pictures.
 
-Each step, for each coalition, every live aircraft ``a`` scores every track ``t`` of its own
-picture (:mod:`~bvr_nodes.core.sensing.datalink`); a greedy assignment on those scores decides
-its target. The sensor report's single-target fields (``target_*``, ``radar_track``,
+Every ``team.sort_period_s`` (and at once when the held assignment is stale: see
+:class:`~bvr_nodes.core.common.team.TeamConfig`), for each coalition, every live aircraft ``a``
+scores every track ``t`` of its own picture (:mod:`~bvr_nodes.core.sensing.datalink`); a greedy
+assignment on those scores decides its target, held between sortings (the world re-reads each
+step's track of the held target). The sensor report's single-target fields (``target_*``, ``radar_track``,
 ``launch_cue``) then describe the assigned target, so the paper's per-aircraft situation and
 network are unchanged; the threat inputs (RWR, shot belief, missile warning) stay over all
 opponents.
@@ -15,7 +17,7 @@ opponents.
 | score | |
 | --- | --- |
 | ``shot_weight`` × shot + ``threat_weight`` × threat | the engagement value |
-| + ``keep_target_bonus`` | t was a's target the step before (no flip-flop) |
+| + ``keep_target_bonus`` | t was a's target until now (no flip-flop) |
 | + :data:`GUIDING_BONUS` | a guides an own missile at t (its datalink needs a's track: keep it) |
 | − :data:`BLOCKED_PENALTY` | t is under a wingman's shot in progress and ``wingman_shots_on_supported`` is off |
 
@@ -41,6 +43,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from collections.abc import Set as AbstractSet
 
 from bvr_nodes.core.common.config import RulesConfig
 from bvr_nodes.core.common.team import TeamConfig
@@ -72,13 +75,13 @@ def score(own: AircraftState, pt: PictureTrack, radar_range_m: float, rules: Rul
 
 def assign(aircraft: Sequence[str], states: Mapping[str, AircraftState],
            pictures: Mapping[str, Sequence[PictureTrack]], previous: Mapping[str, str | None],
-           guiding: Mapping[str, set[str]], blocked: Mapping[str, set[str]],
+           guiding: Mapping[str, AbstractSet[str]], blocked: Mapping[str, AbstractSet[str]],
            radar_range_m: float, rules: RulesConfig, zones: LaunchZones,
            team: TeamConfig) -> dict[str, PictureTrack | None]:
     """Whom each of ``aircraft`` (live, one coalition, scenario order) engages: its assigned
     track of its own picture, or ``None`` with an empty picture (module table).
 
-    ``previous``: last step's target names; ``guiding``: per aircraft, targets of its own
+    ``previous``: the targets held until now; ``guiding``: per aircraft, targets of its own
     missiles that need its track; ``blocked``: per aircraft, targets under a wingman's shot.
     """
     pairs = []

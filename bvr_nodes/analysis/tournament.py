@@ -32,7 +32,26 @@ Outputs (``--out``):
 | ``timing.json`` | wall time per round and in all, backend, workers (what differs between runs) |
 | ``acmi/round_<i>.acmi`` | Tacview files of the first game of the first ``--acmi`` pairings |
 
-Exit status: 0 done; 2 bad arguments, a missing model, or Ray asked for but not installed.
+Teams: a ``--scenario`` whose aircraft are not exactly ``red`` and ``blue`` (e.g.
+``config/scenario_2v2.yaml``; coalitions ``red`` and ``blue``, any number of aircraft each)
+flies NvM rounds: a seat flies every aircraft of its coalition, and the geometry of ``seed``
+places each coalition's formation (:func:`~bvr_nodes.core.simulation.geometry.random_scenario`).
+A team round's results.json entry differs in:
+
+| field | team round |
+| --- | --- |
+| ``coalitions`` | aircraft → coalition |
+| ``kills`` | coalition → hits its aircraft scored |
+| ``losses`` | coalition → count of its aircraft by loss (destroyed, operator error, out of area) |
+| ``aircraft_kills`` | aircraft → hits it scored |
+| ``launches`` | each also with its ``target`` and ``duplicate``: fired at a target already under a friendly missile (:func:`duplicated_shots`) |
+
+and ``table.md`` holds per-team tables (per pairing and per seat: W/D/L, W − L, kills and
+losses per round, missiles fired per round, shots per kill, duplicated shots per round, hit
+rate) and a per-aircraft one (:func:`~bvr_nodes.analysis.tournament_tables.team_table_md`).
+
+Exit status: 0 done; 2 bad arguments (a scenario the geometry cannot place included), a
+missing model, or Ray asked for but not installed.
 """
 
 from __future__ import annotations
@@ -43,6 +62,7 @@ import functools
 import io
 import itertools
 import json
+import math
 import os
 import sys
 import time
@@ -185,21 +205,63 @@ def make_pilot(seat: str, scenario: Scenario, settings: Settings) -> TacticalPil
     return TacticalPilot(tactician, make_controller(settings.controller, settings.actor_model))
 
 
-def _summary(spec: RoundSpec, result: EngagementResult, drawn: dict) -> dict[str, Any]:
-    """What results.json keeps of a round (module docstring)."""
+def duplicated_shots(launches: Sequence[dict], ends: dict[int, float],
+                     coalition: dict[str, str]) -> list[bool]:
+    """Per launch (event order), whether it went to a target already under a friendly missile:
+    one of the same coalition (the shooter's own included) launched at it before or in the
+    same step and not yet ended (``ends``: missile id → time of its hit or miss)."""
+    out = []
+    for i, x in enumerate(launches):
+        side = coalition[x["aircraft"]]
+        out.append(any(
+            coalition[y["aircraft"]] == side and y["target"] == x["target"]
+            and ends.get(y["missile_id"], math.inf) > x["time_s"] for y in launches[:i]))
+    return out
+
+
+def _team_fields(spec: RoundSpec, result: EngagementResult, scenario: Scenario,
+                 launches: list[dict], hits: list[dict]) -> dict[str, Any]:
+    """A team round's per-coalition kills and losses and per-aircraft fields (module
+    docstring, "Teams"); ``launches`` get their target and whether the shot was duplicated."""
+    coalition = {a.name: a.coalition for a in scenario.aircraft}
+    ends = {e["missile_id"]: e["time_s"] for e in result.events if e["kind"] in ("hit", "miss")}
+    targets = {e["missile_id"]: e["target"] for e in result.events if e["kind"] == "launch"}
+    for x in launches:
+        x["target"] = targets[x["missile_id"]]
+    for x, dup in zip(launches, duplicated_shots(launches, ends, coalition)):
+        x["duplicate"] = dup
+    status = result.status
+    lost = (DESTROYED, OPERATOR_ERROR, OUT_OF_AREA)
+    return {
+        "coalitions": coalition,
+        "kills": {c: sum(coalition[h["aircraft"]] == c for h in hits) for c in COLOURS},
+        "losses": {c: {k: sum(coalition[n] == c and status[n] == k for n in status)
+                       for k in lost} for c in COLOURS},
+        "aircraft_kills": {n: sum(h["aircraft"] == n for h in hits) for n in coalition},
+    }
+
+
+def _summary(spec: RoundSpec, result: EngagementResult, drawn: dict,
+             scenario: Scenario | None = None) -> dict[str, Any]:
+    """What results.json keeps of a round (module docstring); ``scenario``: the round's, for a
+    team round (aircraft other than exactly red and blue)."""
     events = result.events
-    launches = [{"aircraft": e["aircraft"], "seat": spec.seats[e["aircraft"]],
+    seat_of = {n: spec.seats[n] for n in spec.seats}
+    if scenario is not None:
+        seat_of = {a.name: spec.seats[a.coalition] for a in scenario.aircraft}
+    launches = [{"aircraft": e["aircraft"], "seat": seat_of[e["aircraft"]],
                  "missile_id": e["missile_id"], "time_s": e["time_s"], "range_m": e["range_m"]}
                 for e in events if e["kind"] == "launch"]
-    hits = [{"aircraft": e["aircraft"], "seat": spec.seats[e["aircraft"]],
+    hits = [{"aircraft": e["aircraft"], "seat": seat_of[e["aircraft"]],
              "missile_id": e["missile_id"], "target": e["target"], "time_s": e["time_s"],
              "time_of_flight_s": e.get("time_of_flight_s"),
              "miss_distance_m": e.get("miss_distance_m")}
             for e in events if e["kind"] == "hit"]
-    misses = [{"aircraft": e["aircraft"], "seat": spec.seats[e["aircraft"]],
+    misses = [{"aircraft": e["aircraft"], "seat": seat_of[e["aircraft"]],
                "missile_id": e["missile_id"], "time_s": e["time_s"], "reason": e["reason"]}
               for e in events if e["kind"] == "miss"]
     status = result.status
+    team = {} if scenario is None else _team_fields(spec, result, scenario, launches, hits)
     return {
         "round": spec.index, "pairing": list(spec.pairing), "game": spec.game,
         "seed": spec.seed, "seats": dict(spec.seats),
@@ -209,10 +271,16 @@ def _summary(spec: RoundSpec, result: EngagementResult, drawn: dict) -> dict[str
         "status": dict(status),
         "kills": {n: sum(h["aircraft"] == n for h in hits) for n in COLOURS},
         "losses": {n: (status[n] if status[n] in (DESTROYED, OPERATOR_ERROR, OUT_OF_AREA)
-                       else None) for n in COLOURS},
+                       else None) for n in COLOURS} if scenario is None else {},
         "launches": launches, "hits": hits, "misses": misses,
         "steps": result.steps, "sim_time_s": round(result.sim_time_s, 6),
+        **team,
     }
+
+
+def is_team(scenario: Scenario) -> bool:
+    """A team round: the aircraft are not exactly ``red`` and ``blue`` (seats by coalition)."""
+    return sorted(a.name for a in scenario.aircraft) != ["blue", "red"]
 
 
 def round_start(seed: int, settings: Settings) -> tuple[Scenario, dict]:
@@ -228,7 +296,9 @@ def play_round(spec: RoundSpec, settings: Settings) -> tuple[dict, float, str | 
     if settings.controller == "actor":
         single_thread_torch()
     scenario, drawn = round_start(spec.seed, settings)
-    pilots = {colour: make_pilot(seat, scenario, settings) for colour, seat in spec.seats.items()}
+    # A seat flies every aircraft of its coalition (a 1v1's aircraft are its coalitions).
+    pilots = {a.name: make_pilot(spec.seats[a.coalition], scenario, settings)
+              for a in scenario.aircraft}
     acmi = None
     if spec.acmi:
         from bvr_nodes.analysis.acmi import RunRecorder, write_acmi
@@ -245,7 +315,8 @@ def play_round(spec: RoundSpec, settings: Settings) -> tuple[dict, float, str | 
         acmi = buf.getvalue()
     else:
         result = run_engagement(scenario, pilots)
-    return _summary(spec, result, drawn), time.perf_counter() - t0, acmi
+    team = scenario if is_team(scenario) else None
+    return _summary(spec, result, drawn, team), time.perf_counter() - t0, acmi
 
 
 def _play_star(args: tuple[RoundSpec, Settings]) -> tuple[dict, float, str | None]:
@@ -430,6 +501,10 @@ def main(argv: list[str] | None = None) -> int:
         base = load_scenario(scenario_path)
     except ConfigError as exc:
         return fail(str(exc))
+    try:
+        random_scenario(base, args.seed)  # the rounds' geometry: red and blue, or two teams
+    except ValueError as exc:
+        return fail(f"--scenario {scenario_path}: {exc}")
     if args.controller == "actor" and not Path(args.actor_model).is_file():
         return fail(f"--actor-model: {args.actor_model} does not exist (or --controller pid)")
     if "bayes" in args.seats:

@@ -10,6 +10,11 @@ independent: the independent unit is the geometry. Every interval here treats it
 
 Columns beyond W/D/L: missiles fired per round, and in what share of the rounds with a launch
 the seat fired first (who shot first decides most exchanges).
+
+A team tournament (rounds with ``coalitions``) gets :func:`team_table_md` instead: per team
+and per aircraft kills, losses and missiles fired per round, shots per kill and duplicated
+shots per round (a missile at a target already under a friendly one), counts with the
+clustered normal interval.
 """
 
 from __future__ import annotations
@@ -216,10 +221,147 @@ def seat_stats(rounds: Iterable[dict], seat: str) -> SeatStats:
     return s
 
 
+def _fmt_mean(values: Sequence[float], clusters: Sequence[int]) -> str:
+    """Mean per round with its cluster-robust normal 95 % interval (at least 0: counts)."""
+    mean, var = clustered_mean(values, clusters)
+    half = Z95 * math.sqrt(var)
+    return f"{mean:.2f} [{max(0.0, mean - half):.2f}, {mean + half:.2f}]"
+
+
+@dataclasses.dataclass
+class TeamStats:
+    """One seat's figures as a team (or as one aircraft of it: ``aircraft``) over team rounds
+    (results.json rounds with ``coalitions``); per round the geometry and each count."""
+
+    aircraft: str | None = None
+    seeds: list[int] = dataclasses.field(default_factory=list)
+    score: list[float] = dataclasses.field(default_factory=list)
+    kills: list[float] = dataclasses.field(default_factory=list)
+    destroyed: list[float] = dataclasses.field(default_factory=list)
+    operator_errors: list[float] = dataclasses.field(default_factory=list)
+    out_of_area: list[float] = dataclasses.field(default_factory=list)
+    launches: list[float] = dataclasses.field(default_factory=list)
+    duplicates: list[float] = dataclasses.field(default_factory=list)
+    shot_hits: list[tuple[int, float]] = dataclasses.field(default_factory=list)
+
+    def add(self, r: dict, seat: str) -> None:
+        """Count team round ``r`` for ``seat`` (its coalition, or its aircraft ``aircraft``)."""
+        coalition = r["coalitions"]
+        for side in COLOURS:
+            if r["seats"][side] != seat:
+                continue
+            if self.aircraft is not None and coalition.get(self.aircraft) != side:
+                continue
+            seed = int(r["seed"])
+            self.seeds.append(seed)
+            mine = ({self.aircraft} if self.aircraft is not None
+                    else {n for n, c in coalition.items() if c == side})
+            self.score.append(SCORE.get((r["outcome"] or {}).get(side, "draw"), 0.0))
+            self.kills.append(float(sum(h["aircraft"] in mine for h in r["hits"])))
+            status = [r["status"][n] for n in mine]
+            self.destroyed.append(float(status.count(DESTROYED)))
+            self.operator_errors.append(float(status.count(OPERATOR_ERROR)))
+            self.out_of_area.append(float(status.count(OUT_OF_AREA)))
+            own = [x for x in r["launches"] if x["aircraft"] in mine]
+            self.launches.append(float(len(own)))
+            self.duplicates.append(float(sum(bool(x.get("duplicate")) for x in own)))
+            hit_ids = {h["missile_id"] for h in r["hits"] if h["aircraft"] in mine}
+            self.shot_hits += [(seed, float(x["missile_id"] in hit_ids)) for x in own]
+
+    def row(self) -> list[str]:
+        n, seeds = len(self.seeds), self.seeds
+        if not n:
+            return ["0", *["-"] * (len(TEAM_HEADER) - 1)]
+        kills, shots = sum(self.kills), sum(self.launches)
+        per_kill = f"{shots / kills:.2f}" if kills else "- (no kill)"
+        mean, lo, hi = _net_of(self.score, seeds)
+        hit_rate = (_fmt_rate([h for _, h in self.shot_hits], [s for s, _ in self.shot_hits])
+                    if self.shot_hits else "-")
+        wins = sum(x > 0 for x in self.score)
+        draws = sum(x == 0 for x in self.score)
+        return [str(n), f"{wins}/{draws}/{n - wins - draws}",
+                f"{mean:+.2f} [{lo:+.2f}, {hi:+.2f}]",
+                _fmt_mean(self.kills, seeds), _fmt_mean(self.destroyed, seeds),
+                _fmt_mean(self.operator_errors, seeds), f"{sum(self.out_of_area) / n:.2f}",
+                _fmt_mean(self.launches, seeds), per_kill, _fmt_mean(self.duplicates, seeds),
+                hit_rate]
+
+
+TEAM_HEADER = ["rounds", "W/D/L", "W − L / round [95 %]", "kills / round [95 %]",
+               "engagement losses / round [95 %]", "operator errors / round [95 %]",
+               "out of area / round", "missiles fired / round [95 %]", "shots per kill",
+               "duplicated shots / round [95 %]", "hit rate [95 %]"]
+
+
+def team_stats(rounds: Iterable[dict], seat: str, aircraft: str | None = None) -> TeamStats:
+    """``seat``'s :class:`TeamStats` over team ``rounds`` (of one of its aircraft with
+    ``aircraft``)."""
+    s = TeamStats(aircraft)
+    for r in rounds:
+        s.add(r, seat)
+    return s
+
+
+def team_table_md(doc: dict) -> str:
+    """``table.md`` of a team tournament (rounds with ``coalitions``): per pairing and seat
+    the team's figures, per seat over all pairings, per aircraft of each seat, and the
+    missiles (a pure function of the document)."""
+    st, rounds, seats = doc["settings"], doc["rounds"], doc["settings"]["seats"]
+    pairings = list(dict.fromkeys(tuple(r["pairing"]) for r in rounds))
+    per_pair = []
+    for a, b in pairings:
+        rs = [r for r in rounds if tuple(r["pairing"]) == (a, b)]
+        per_pair += [[f"{a} vs {b}", seat, *team_stats(rs, seat).row()] for seat in (a, b)]
+    overall = [[seat, *team_stats(rounds, seat).row()] for seat in seats]
+    names = list(dict.fromkeys(n for r in rounds for n in r["coalitions"]))
+    per_aircraft = []
+    for seat in seats:
+        for n in names:
+            s = team_stats(rounds, seat, n)
+            if s.seeds:
+                per_aircraft.append([seat, n, *s.row()])
+    reasons = []
+    for seat in seats:
+        own = [x for r in rounds for x in r["launches"] if x["seat"] == seat]
+        hits = sum(h["seat"] == seat for r in rounds for h in r["hits"])
+        why: dict[str, int] = {}
+        for r in rounds:
+            for m in r["misses"]:
+                if m["seat"] == seat:
+                    why[m["reason"]] = why.get(m["reason"], 0) + 1
+        text = ", ".join(f"{k} {v}" for k, v in sorted(why.items())) or "-"
+        reasons.append([seat, str(len(own)), str(hits), text,
+                        str(len(own) - hits - sum(why.values()))])
+    sizes = "v".join(str(sum(c == side for c in rounds[0]["coalitions"].values()))
+                     for side in COLOURS) if rounds else "-"
+    head = (f"# bvr-tournament, teams ({sizes}): {', '.join(seats)}; {st['rounds']} rounds per "
+            f"pairing, seeds {st['seed']}..{st['seed'] + max(st['rounds'] - 1, 0) // 2} (each "
+            f"geometry flown with both colour assignments), {st['max_time_s']:g} s, controller "
+            f"{st['controller']}\n\n"
+            "A seat flies every aircraft of its coalition. Intervals are 95 % and clustered by "
+            "geometry (its two colour games are one unit): W − L per round and the counts per "
+            "round the cluster-robust normal interval, the hit rate Wilson on the effective "
+            "sample size. Engagement loss: an aircraft destroyed by a missile; shots per kill: "
+            "missiles fired / kills over all rounds; duplicated shot: a missile fired at a "
+            "target already under a friendly missile (in flight, the shooter's own included).\n")
+    return (head + "\n## Per pairing, per team\n\n"
+            + _markdown(["pairing", "seat", *TEAM_HEADER], per_pair)
+            + "\n## Per seat, all pairings, per team\n\n" + _markdown(["seat", *TEAM_HEADER],
+                                                                      overall)
+            + "\n## Per aircraft (all pairings; the aircraft's rounds in that seat)\n\n"
+            + _markdown(["seat", "aircraft", *TEAM_HEADER], per_aircraft)
+            + "\n## Missiles\n\n"
+            + _markdown(["seat", "launches", "hits", "misses by reason",
+                         "in flight at the end (the round ended first)"], reasons))
+
+
 def table_md(doc: dict) -> str:
-    """``table.md`` of a results.json document (a pure function of it)."""
+    """``table.md`` of a results.json document (a pure function of it): the 1v1 tables, or a
+    team tournament's (:func:`team_table_md`)."""
     st = doc["settings"]
     rounds = doc["rounds"]
+    if any("coalitions" in r for r in rounds):
+        return team_table_md(doc)
     seats = st["seats"]
     pairings = list(dict.fromkeys(tuple(r["pairing"]) for r in rounds))
     per_pair = []

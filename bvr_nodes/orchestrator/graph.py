@@ -35,7 +35,7 @@ import numpy as np
 import yaml
 
 from bvr_nodes.core.common.config import ConfigError, Scenario, from_dict
-from bvr_nodes.core.simulation.geometry import GeometryConfig, random_aircraft
+from bvr_nodes.core.simulation.geometry import GeometryConfig, place_formations, random_aircraft
 from bvr_nodes.core.tactics.doctrine_family import MEMBERS
 from bvr_nodes.core.tactics.doctrines import DOCTRINES, keep_in_radius_m
 from bvr_nodes.core.tactics.tactic_tables import runtime_path
@@ -190,7 +190,8 @@ def round_scenario(base: dict[str, Any], seats: dict[str, str], seed: int | None
     """The scenario the simulator gets: seed, time limit and ``rules.fly_on_s`` applied; a human seat makes its
     aircraft ``ai: false`` and the run ``realtime`` at ×1. With ``random_geometry`` the
     aircraft start where :func:`~bvr_nodes.core.simulation.geometry.random_aircraft` draws them from
-    ``seed`` (the circular area resized to hold them). Validated (``ConfigError``)."""
+    ``seed``, a team's formations where :func:`~bvr_nodes.core.simulation.geometry.place_formations`
+    puts them (the circular area resized to hold them). Validated (``ConfigError``)."""
     from bvr_nodes.core.common.config import Scenario
 
     data = json.loads(json.dumps(base))  # a deep copy of plain YAML data
@@ -205,10 +206,14 @@ def round_scenario(base: dict[str, Any], seats: dict[str, str], seed: int | None
             raise ConfigError("--random-geometry needs a seed (--seed or the scenario's)")
         drawn_from = from_dict(Scenario, data)
         names = [a.name for a in drawn_from.aircraft]
-        if sorted(names) != ["blue", "red"]:
-            raise ConfigError(f"--random-geometry: needs aircraft red and blue, got {names}")
         aircraft, drawn = random_aircraft(drawn_from, np.random.default_rng(int(seed)),
                                           GeometryConfig())
+        if sorted(names) != ["blue", "red"]:  # a team: each coalition's formation
+            try:
+                aircraft, drawn["area_radius_m"] = place_formations(drawn_from, aircraft, drawn)
+            except ValueError as exc:
+                raise ConfigError(f"--random-geometry: {exc} (or aircraft exactly red and "
+                                  f"blue, got {names})") from None
         placed = {a.name: a for a in aircraft}
         for a in data["aircraft"]:
             p = placed[a["name"]]

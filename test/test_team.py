@@ -231,3 +231,78 @@ def test_crew_runs_every_ai_chain_in_one_process_with_the_same_node_names(tmp_pa
              for x in (a, b)]
     assert waits[0] == waits[1]  # the simulator waits for the same nodes
     assert a == b  # every hosted node reads the parameters it read as a process
+
+
+# ---------------------------------------------------------------- random team geometry
+
+def _enu(scenario: Scenario) -> dict[str, tuple[float, float]]:
+    from bvr_nodes.core.common import frames
+
+    plane = frames.LocalTangentPlane(math.radians(scenario.origin_lat_deg),
+                                     math.radians(scenario.origin_lon_deg))
+    return {a.name: plane.geodetic_to_enu(math.radians(a.lat_deg), math.radians(a.lon_deg),
+                                          0.0)[:2] for a in scenario.aircraft}
+
+
+def test_the_1v1_random_geometry_draws_what_it_always_drew() -> None:
+    from bvr_nodes.core.simulation.geometry import random_scenario
+
+    base = load_scenario(share_path("config", "scenario_default.yaml"))
+    # Pinned from the draw before teams (commit 3f36067), to the last bit.
+    pinned = {0: (30.079468710195343, 119.60183386409288, 245.71522477497314,
+                  120.40651453723017, 65550.1),
+              41: (29.97974411565062, 120.4355349395031, 222.37737382806216,
+                   119.43368305787293, 67421.1)}
+    for seed, (lat, lon, heading, blue_lon, radius) in pinned.items():
+        sc, _ = random_scenario(base, seed)
+        red, blue = sc.aircraft
+        assert (red.lat_deg, red.lon_deg, red.heading_deg) == (lat, lon, heading)
+        assert blue.lon_deg == blue_lon and sc.rules.area_radius_m == radius
+
+
+@pytest.mark.parametrize("file", ["scenario_2v2.yaml", "scenario_4v4.yaml"])
+def test_a_random_geometry_places_each_coalitions_formation(file: str) -> None:
+    import yaml
+
+    from bvr_nodes.core.simulation.geometry import random_scenario
+    from bvr_nodes.orchestrator import round_scenario
+
+    path = share_path("config", file)
+    base = load_scenario(path)
+    one = load_scenario(share_path("config", "scenario_default.yaml"))
+    at0 = _enu(base)
+    for seed in range(4):
+        sc, drawn = random_scenario(base, seed)
+        points = _enu(random_scenario(one, seed)[0])  # the 1v1's two points, same seed
+        at = _enu(sc)
+        for side in ("red", "blue"):
+            members = [a for a in sc.aircraft if a.coalition == side]
+            names = [a.name for a in members]
+            # The centroid on the drawn point, the headings and the speed the draw's.
+            ce = sum(at[n][0] for n in names) / len(names)
+            cn = sum(at[n][1] for n in names) / len(names)
+            assert math.dist((ce, cn), points[side]) < 5.0, (seed, side)  # lat/lon drop the height
+            assert {round(a.heading_deg, 6) for a in members} == {
+                round(drawn[f"{side}_heading_deg"], 6)}
+            assert {a.speed_mps for a in members} == {drawn[f"{side}_speed_mps"]}
+            # The formation's shape is the scenario's (distances between wingmen kept).
+            for a in names:
+                for b in names:
+                    assert math.dist(at[a], at[b]) == pytest.approx(
+                        math.dist(at0[a], at0[b]), abs=5.0)
+        far = max(math.hypot(*p) for p in at.values())
+        assert far < sc.rules.area_radius_m <= far + 30000.0 + 0.1
+        World(sc)  # every aircraft starts inside the area
+        # bvr-engage --random-geometry starts the same team.
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+        assert from_dict(Scenario, round_scenario(raw, {}, seed, None,
+                                                  random_geometry=True)) == sc
+
+
+def test_a_random_geometry_needs_coalitions_red_and_blue() -> None:
+    from bvr_nodes.core.simulation.geometry import random_scenario
+
+    # Coalitions are red or blue (config.py); a scenario may still lack one of them.
+    odd = _scenario([_ac("red1", "red", 0, 0, 90), _ac("red2", "red", 30, 0, 270)])
+    with pytest.raises(ValueError, match=r"coalitions red and blue, got \['red'\]"):
+        random_scenario(odd, 0)

@@ -114,3 +114,25 @@ def test_a_scenario_the_geometry_cannot_place_is_refused(
     assert code == 2
     err = capsys.readouterr().err
     assert str(bad) in err and "coalitions red and blue, got ['red']" in err
+
+
+def test_runs_on_consecutive_seeds_pool_into_one(played: tuple[dict, str], tmp_path: Path
+                                                  ) -> None:
+    from bvr_nodes.analysis.tournament_tables import pool, read_results
+
+    doc, table = played
+    halves = []
+    for k, seed in ((0, SEED), (2, SEED + 1)):
+        part = {**doc, "settings": {**doc["settings"], "seed": seed, "rounds": 2},
+                "rounds": [dict(r, round=r["round"] - k) for r in doc["rounds"][k:k + 2]]}
+        folder = tmp_path / f"part{k}"
+        folder.mkdir()
+        (folder / "results.json").write_text(json.dumps(part), encoding="utf-8")
+        halves.append((part, folder))
+    assert pool([p for p, _ in halves]) == doc
+    assert tournament.main(["pool", str(tmp_path / "pooled"), *(str(f) for _, f in halves)]) == 0
+    assert read_results(tmp_path / "pooled") == doc
+    assert (tmp_path / "pooled" / "table.md").read_text(encoding="utf-8") == table
+    with pytest.raises(ValueError, match="run 1: seed 2 with 2 rounds per pairing does not "
+                                         "follow on"):
+        pool([halves[0][0], halves[0][0]])

@@ -74,6 +74,7 @@ from typing import Any
 from bvr_nodes.analysis.tournament_tables import (  # noqa: F401  (the tables' public names)
     compare_main,
     net_score,
+    pool_main,
     read_results,
     table_md,
     wilson,
@@ -483,12 +484,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     """Console script ``bvr-tournament`` (module docstring); ``bvr-tournament compare A SEAT_A
     B SEAT_B`` prints the paired effect between two runs on the same geometries
-    (:func:`~bvr_nodes.analysis.tournament_tables.compare_main`)."""
+    (:func:`~bvr_nodes.analysis.tournament_tables.compare_main`); ``bvr-tournament pool OUT
+    A B ...`` pools runs on consecutive seeds into one folder
+    (:func:`~bvr_nodes.analysis.tournament_tables.pool_main`)."""
     from bvr_nodes.nodes import share_path  # the package's config folder (no rclpy)
 
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["compare"]:
         return compare_main(argv[1:])
+    if argv[:1] == ["pool"]:
+        return pool_main(argv[1:])
 
     args = parse_args(argv)
     scenario_path = str(args.scenario or share_path("config", "scenario_default.yaml"))

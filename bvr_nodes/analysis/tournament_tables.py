@@ -460,3 +460,49 @@ def compare_main(argv: Sequence[str]) -> int:
         print(f"bvr-tournament compare: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+def pool(docs: Sequence[dict]) -> dict:
+    """One results.json document of runs that differ only in their seeds and follow each
+    other (run ``i + 1``'s first geometry right after run ``i``'s last, the same rounds per
+    pairing, seats and settings otherwise): rounds re-numbered in order. ``ValueError``
+    naming the setting that differs."""
+    if not docs:
+        raise ValueError("no runs to pool")
+    first = docs[0]["settings"]
+    rounds: list[dict] = []
+    seed = first["seed"]
+    for i, d in enumerate(docs):
+        st = d["settings"]
+        for k in sorted(set(first) | set(st)):
+            if k not in ("seed", "rounds") and first.get(k) != st.get(k):
+                raise ValueError(f"run {i}: settings.{k} differs from run 0's")
+        if st["rounds"] % 2 or st["seed"] != seed:
+            raise ValueError(f"run {i}: seed {st['seed']} with {st['rounds']} rounds per "
+                             f"pairing does not follow on (expected seed {seed}, even rounds)")
+        seed += st["rounds"] // 2
+        rounds += [dict(r, round=len(rounds) + j) for j, r in enumerate(d["rounds"])]
+    total = sum(d["settings"]["rounds"] for d in docs)
+    return {**docs[0], "settings": {**first, "rounds": total}, "rounds": rounds}
+
+
+def pool_main(argv: Sequence[str]) -> int:
+    """``bvr-tournament pool OUT FOLDER...``: write :func:`pool`'s results.json.gz and
+    table.md into ``OUT``; exit 2 on bad arguments or runs that do not pool."""
+    import sys
+
+    if len(argv) < 2:
+        print("usage: bvr-tournament pool OUT FOLDER...", file=sys.stderr)
+        return 2
+    try:
+        doc = pool([read_results(f) for f in argv[1:]])
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"bvr-tournament pool: {exc}", file=sys.stderr)
+        return 2
+    out = Path(argv[0])
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json.gz").write_bytes(
+        gzip.compress((json.dumps(doc, indent=1) + "\n").encode("utf-8"), mtime=0))
+    (out / "table.md").write_text(table_md(doc), encoding="utf-8")
+    print(table_md(doc), end="")
+    return 0

@@ -83,7 +83,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--no-record", action="store_true", help="no recorder, no bag")
     p.add_argument("--random-geometry", action="store_true",
                    help="start each round in a geometry drawn from its seed (ranges of the "
-                   "expert dataset) instead of the scenario's positions")
+                   "expert dataset) instead of the scenario's positions; a team scenario's "
+                   "formations are placed at the drawn points, each turned with its heading")
     p.add_argument("--live", action="store_true",
                    help="also start the live viewers: Tacview real-time telemetry on "
                    "127.0.0.1:42674 (tacview_node) and Foxglove on ws://localhost:8765 "

@@ -100,3 +100,14 @@ def test_a_missing_bag_exits_2(tmp_path: Path) -> None:
     done = subprocess.run([str(BVR_REPORT), str(tmp_path / "nothing")], capture_output=True,
                           text=True, timeout=60, check=False)
     assert done.returncode == 2 and "bvr-report" in done.stderr
+
+
+def test_check_decodes_every_message_of_the_real_bag(written) -> None:
+    run, _out, _figs = written
+    done = subprocess.run([str(BVR_REPORT), "--check", str(run / "bag")], capture_output=True,
+                          text=True, timeout=180, check=False)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    head = re.match(r"(\d+) topics, (\d+) messages, 0 failed to deserialize", done.stdout)
+    assert head, done.stdout[:500]
+    assert int(head[2]) == sum(len(v) for v in read_bag(run / "bag").values())
+    assert "/engagement/events" in done.stdout

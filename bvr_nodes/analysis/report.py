@@ -33,7 +33,12 @@ Outputs (``-o OUT``, default ``<bag>/../report``):
 The bag is read by :mod:`~bvr_nodes.analysis.bag_reader`, the figures drawn by
 :mod:`~bvr_nodes.analysis.report_plots`; this module writes the ACMI, the markdown and the JSON.
 
-Exit status: 0 written; 2 the bag cannot be read.
+``bvr-report --check BAG [--changes TOPIC FIELD]`` writes nothing: it decodes every message
+with rosbags' strict decoder and prints the count per topic and the failures
+(:mod:`~bvr_nodes.analysis.bag_check`).
+
+Exit status: 0 written (``--check``: every message decodes); 1 (``--check`` only) some
+messages fail to decode; 2 the bag cannot be read.
 """
 
 from __future__ import annotations
@@ -287,13 +292,24 @@ def _num(x: Any) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console script ``bvr-report BAG [-o OUT]`` (module docstring)."""
+    """Console script ``bvr-report BAG [-o OUT]`` and ``bvr-report --check BAG [--changes
+    TOPIC FIELD]`` (module docstring)."""
     p = argparse.ArgumentParser(prog="bvr-report", description="Plots, a Tacview ACMI and a "
                                 "markdown summary of a recorded engagement (rosbag2 bag).")
     p.add_argument("bag", type=Path, help="bag directory (e.g. <bvr-engage --out>/bag)")
     p.add_argument("-o", "--out", type=Path, default=None,
                    help="output folder (default: report/ beside the bag)")
+    p.add_argument("--check", action="store_true",
+                   help="write nothing: decode every message with rosbags, print the count "
+                   "per topic and the failures; exit 1 if any fails")
+    p.add_argument("--changes", nargs=2, metavar=("TOPIC", "FIELD"), default=None,
+                   help="with --check: every sim time at which FIELD of the JointState "
+                   "TOPIC changes (e.g. /red/situation c_contact)")
     args = p.parse_args(argv)
+    if args.changes and not args.check:
+        p.error("--changes goes with --check")
+    if args.check:
+        return _check(args.bag, args.changes)
     out = args.out or args.bag.resolve().parent / "report"
     try:
         files = write_report(args.bag, out)
@@ -308,6 +324,20 @@ def main(argv: list[str] | None = None) -> int:
     print(f"bvr-report: wrote {len(files)} files into {out}: "
           + ", ".join(p.name for p in files.values()))
     return 0
+
+
+def _check(bag: Path, changes: list[str] | None) -> int:
+    """``bvr-report --check``: :func:`~bvr_nodes.analysis.bag_check.check_bag`, printed."""
+    from bvr_nodes.analysis.bag_check import check_bag
+
+    pair = (changes[0], changes[1]) if changes else None
+    try:
+        found = check_bag(bag, pair)
+    except BagError as exc:
+        print(f"bvr-report --check: {exc}", file=sys.stderr)
+        return 2
+    print("\n".join(found.lines(pair)))
+    return 0 if found.ok else 1
 
 
 if __name__ == "__main__":

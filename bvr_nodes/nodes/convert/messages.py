@@ -1,13 +1,6 @@
 """Message <-> core dataclass conversion: build and read each message (the table: :mod:`bvr_nodes.nodes.convert`).
 
-Stamps are integer nanoseconds: step ``k`` is stamped exactly ``k * STEP_NS`` (0.2 s steps),
-never a float sum, so that the lockstep simulator can match a command's ``header.stamp`` with
-``==`` and a bag of any length has no drift.
-
-Odometry (REP-103/105): the pose is in ``map`` (ENU, metres, anchored at the scenario origin);
-the twist is in the child frame ``<ac>/base_link`` (FLU body axes). The aircraft's attitude and
-velocities come from JSBSim's local-level frame at the aircraft, the position from the tangent
-plane at the origin; over a 100 km arena the two differ by less than 0.5 deg.
+Stamps, frames and units: the package docstring.
 """
 
 from __future__ import annotations

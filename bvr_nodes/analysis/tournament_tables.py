@@ -476,6 +476,7 @@ def summarize_main(argv: Sequence[str]) -> int:
     except (OSError, ValueError, KeyError) as exc:
         print(f"bvr-tournament summarize: {exc}", file=sys.stderr)
         return 2
+    return 0
 
 
 def pool(docs: Sequence[dict]) -> dict:

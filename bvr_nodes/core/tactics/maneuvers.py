@@ -53,7 +53,7 @@ import enum
 import math
 import os
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from bvr_nodes.core.common.config import ConfigError, from_dict, load_yaml
 from bvr_nodes.core.common.frames import bearing_of_enu_vector, wrap_2pi
@@ -343,8 +343,7 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
         if config.shoot_back and _may_fire(situation, config.shoot_back_zone):
             # A shot of our own before the drag: the shooter must defend it, and the drag
             # alone gives up the attack (results/threats: rounds lost without a shot back).
-            escape = Setpoint(escape.heading_rad, escape.altitude_m, escape.speed_mps,
-                              escape.row, True)
+            escape = replace(escape, fire=True)
         return escape
     if m is Maneuver.OFFSET_GUIDANCE:
         off = config.offset_angle_rad

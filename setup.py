@@ -28,6 +28,7 @@ TOOLS = {
     "bvr-launch-zones": "bvr_nodes.analysis.launch_zones:main",
     "bvr-missile-defence": "bvr_nodes.analysis.missile_defence:main",
     "bvr-calibration": "bvr_nodes.analysis.calibration:main",
+    "bvr-search-tactics": "bvr_nodes.analysis.tactic_search:main",
 }
 
 

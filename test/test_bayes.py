@@ -102,7 +102,7 @@ def test_nan_evidence_is_left_out_not_a_state(selector):
     hard, virtual = selector.evidence(s)
     assert "S_A" not in hard and not virtual
     assert hard == {"S_H": "Z", "S_V": "Z", "S_D": "S", "W": "N", "S": "Y", "G": "N",
-                    "F": "Y", "L": "N", "C": "Y", "T": "N"}
+                    "F": "Y", "L": "N", "C": "Y", "T": "N", "K": "N"}
     p = selector.posterior_array(hard)
     # Left out = summed over the prior of S_A, which is neither of its states on its own.
     prior = selector.model.get_cpds("S_A")

@@ -138,3 +138,46 @@ def test_training_writes_artifacts_that_reload_to_the_same_posteriors(made,
         known = {v: s for v, s in h.items() if s is not None}
         np.testing.assert_allclose(loaded[0].posterior_array(known, soft),
                                    refit.posterior_array(known, soft), rtol=0, atol=1e-12)
+
+
+def test_a_labeller_against_opponents_writes_only_its_own_rows(tmp_path: Path) -> None:
+    """Two engagements against a league member: the labeller red, then blue; its library
+    and flags are recorded, and an opponent that is no tactic seat is refused."""
+    labeller = dataset.Labeller("launch_defend", ("league-1",), {"shoot_back": True},
+                                disengage_when_empty=True, keep_in_area=True)
+    side = dataset.make_dataset(tmp_path, 2, seed=5, controller="pid", workers=1,
+                                max_time_s=20.0, test_fraction=0.5, labeller=labeller)
+    rows = dataset.read_rows(tmp_path / "dataset.csv")
+    sides = {(r["engagement"], r["side"]) for r in rows}
+    assert sides == {("0", "red"), ("1", "blue")}
+    assert [e["seats"] for e in side["per_engagement"]] == [
+        {"red": dataset.LABELLER, "blue": "league-1"},
+        {"red": "league-1", "blue": dataset.LABELLER}]
+    assert side["tactics"]["opponents"] == ["league-1"]
+    assert side["tactics"]["maneuver_config"] == {"shoot_back": True}
+    assert all(r["K"] in ("Y", "N") for r in rows)
+    with pytest.raises(dataset.ConfigError, match="not tactic seats"):
+        dataset.make_dataset(tmp_path / "bad", 1, controller="pid", workers=1,
+                             labeller=dataset.Labeller(opponents=("nobody",)))
+
+
+def test_relabel_by_a_launch_variant_fits_the_launch_parents(made, tmp_path: Path) -> None:
+    """``--relabel-threat launch_defend --parents launch``: the rows get the variant's labels
+    (K = Y with no warning: the tail escape) and the network has K last; a variant whose
+    parent the dataset lacks, or a layout it cannot fill, is refused."""
+    out, _ = made
+    stem = tmp_path / "k" / "tactics"
+    assert train_tactics.main(["--dataset", str(out), "--out", str(stem), "--parents",
+                               "launch", "--relabel-threat", "launch_defend"]) == 0
+    sel = TacticSelector.load(stem.with_suffix(".bif"))
+    assert sel.variables == fuzzy.LAUNCH_VARIABLES
+    rows = [r for r in dataset.read_rows(out / "dataset.csv") if r["split"] == "train"]
+    want = [expert.maneuver_from_states(train_tactics.hard_evidence(r), "launch_defend")
+            for r in rows]
+    got = [sel.predict({v: s for v, s in train_tactics.hard_evidence(r).items()
+                        if s is not None and v in sel.variables}) for r in rows]
+    assert np.mean([a is b for a, b in zip(want, got, strict=True)]) > 0.95
+    known = {"S": "N", "W": "N", "F": "Y", "G": "N", "L": "N", "C": "Y", "K": "Y"}
+    assert sel.predict(known) is expert.Maneuver.TAIL_ESCAPE
+    with pytest.raises(train_tactics.ConfigError, match="--parents"):
+        train_tactics.train(out, tmp_path / "bad", parents="twelve")

@@ -71,7 +71,7 @@ def test_situation_without_track():
     assert all(states[v] is None for v in fuzzy.SCORE_VARIABLES)
     assert states["W"] == "Y" and states["S"] == "N" and states["F"] == "Y"
     assert fuzzy.known(states) == {"W": "Y", "S": "N", "G": "N", "F": "Y", "L": "N", "C": "N",
-                                   "T": "N"}
+                                   "T": "N", "K": "N"}
     degrees = fuzzy.membership_degrees(s)
     assert degrees["S_A"] is None and degrees["W"] == {"Y": 1.0, "N": 0.0}
 
@@ -79,7 +79,8 @@ def test_situation_without_track():
 def test_situation_with_track():
     s = Situation(s_a=0.9, s_h=-0.3, s_v=0.0, s_d=0.2, s_radar_track=True, l_launch_cue=True)
     assert fuzzy.hard_states(s) == {"S_A": "P", "S_H": "N", "S_V": "Z", "S_D": "S", "W": "N",
-                                    "S": "Y", "G": "N", "F": "Y", "L": "Y", "C": "Y", "T": "N"}
+                                    "S": "Y", "G": "N", "F": "Y", "L": "Y", "C": "Y", "T": "N",
+                                    "K": "N"}
 
 
 def test_parameters_are_plain_data():

@@ -3,9 +3,9 @@ expert's threat variants, and the fly-outs that choose the defence (real missile
 
 | test | checks |
 | --- | --- |
-| belief | exposure inside the emitter's range raises P(shot) at the unseen rate; outside it does not; an indicated launch is a certain shot until its time of flight ends; a heard seeker is certain |
-| world | an opponent whose radar holds us lights ``rwr_tracked`` with its bearing; a launch is indicated for the configured share (all, none) and the belief follows |
-| expert | the variants put the threat rule before or after the support rule; ``ignore`` is the table |
+| belief | exposure inside the emitter's range raises P(shot) at the unseen rate; outside it does not; an indicated launch is a certain shot until its time of flight ends; a heard seeker is certain; K (launch known) only on that evidence, never on assumed shots |
+| world | an opponent whose radar holds us lights ``rwr_tracked`` with its bearing; a launch is indicated for the configured share (all, none) and the belief and K follow |
+| expert | the variants put the threat rule before or after the support rule; ``ignore`` is the table; the ``launch_`` variants read K, not T |
 | fly-outs | a drag begun at launch from 30 km defeats the shot; flying on at 15 km does not |
 """
 
@@ -20,7 +20,7 @@ from bvr_nodes.analysis import missile_defence
 from bvr_nodes.core.common.config import load_scenario
 from bvr_nodes.core.common.frames import bearing_of_enu_vector
 from bvr_nodes.core.sensing import fuzzy
-from bvr_nodes.core.sensing.situation import Situation
+from bvr_nodes.core.sensing.situation import Situation, assess
 from bvr_nodes.core.sensing.threat import ShotBelief, ThreatParams
 from bvr_nodes.core.simulation.world import World
 from bvr_nodes.core.tactics import expert
@@ -74,14 +74,24 @@ def test_an_indicated_launch_is_certain_until_its_time_of_flight_ends():
     belief = ShotBelief(PARAMS)
     est = belief.update(0.0, True, 30_000.0, 40_000.0, True, False)
     assert est.shot_probability == 1.0 and est.time_to_impact_s == pytest.approx(30.0)
+    assert est.launch_known
     p = fly_belief(belief, 35.0, rwr_on=False)
     assert p[int(29.0 / 0.2) - 1] == 1.0 and p[-1] == 0.0
+    assert not belief.update(36.0, False, math.nan, math.nan, False, False).launch_known
+
+
+def test_assumed_shots_never_make_a_launch_known():
+    belief = ShotBelief(PARAMS)
+    fly_belief(belief, 30.0)  # long inside its range: the belief is near certain
+    est = belief.update(30.2, True, 30_000.0, 40_000.0, False, False)
+    assert est.shot_probability > 0.9 and not est.launch_known
 
 
 def test_a_heard_seeker_is_certain():
     belief = ShotBelief(PARAMS)
     est = belief.update(0.0, False, math.nan, math.nan, False, True)
     assert est.shot_probability == 1.0 and math.isfinite(est.time_to_impact_s)
+    assert est.launch_known
 
 
 def _two_ship(share: float, range_m: float = 30_000.0):
@@ -108,6 +118,9 @@ def test_world_rwr_hears_the_opponent_radar_and_the_indicated_launch(share: floa
     assert rep.rwr_launch is (share == 1.0)
     assert rep.threat_shot_probability == 1.0 if share == 1.0 else \
         rep.threat_shot_probability < 0.5
+    assert rep.threat_launch_known is (share == 1.0)
+    assert fuzzy.hard_states(assess(world.states["blue"], rep))["K"] == (
+        "Y" if share == 1.0 else "N")
     for _ in range(int(3.0 / 0.2)):
         world.step(hold)
     assert not world.sensor_report("blue").rwr_launch  # shown rwr_launch_hold_s (2 s)
@@ -134,6 +147,15 @@ def test_expert_threat_variants_order_the_threat_rule():
                     c_contact=True)
     assert fuzzy.hard_states(sit)["T"] == "Y"
     assert expert.choose(sit, "defend") is expert.Maneuver.TAIL_ESCAPE
+    # The launch_ variants read K alone: T without K leaves the table, K without T defends.
+    assert expert.choose(sit, "launch_defend") is expert.Maneuver.OFFSET_GUIDANCE
+    known = dataclasses.replace(sit, t_threat=False, k_launch_known=True)
+    assert expert.choose(known, "launch_defend") is expert.Maneuver.TAIL_ESCAPE
+    assert expert.choose(known, "defend") is expert.Maneuver.OFFSET_GUIDANCE
+    launch = {**base, "T": "N", "K": "Y"}
+    for v in ("defend", "support_then_defend", "shoot_support_defend"):
+        assert expert.rule_from_states(launch, f"launch_{v}") == expert.rule_from_states(
+            {**base, "T": "Y"}, v)
 
 
 def test_fly_outs_drag_at_launch_defeats_a_30_km_shot_holding_at_15_km_does_not():
@@ -152,7 +174,7 @@ def test_fly_outs_drag_at_launch_defeats_a_30_km_shot_holding_at_15_km_does_not(
 
 def test_t_waits_for_a_believed_shot_due_within_the_horizon():
     from bvr_nodes.core.sensing.sensors import SensorReport
-    from bvr_nodes.core.sensing.situation import THREAT_HORIZON_S, assess
+    from bvr_nodes.core.sensing.situation import THREAT_HORIZON_S
 
     world = World(_two_ship(1.0))
     own = world.states["blue"]

@@ -41,6 +41,13 @@ One row per seat every ``--sample-every`` steps (default 5 = 1 s, the decision p
 | expert_rule, expert_maneuver | the expert's rule number and maneuver for this situation (the label) |
 | flown_maneuver | the maneuver actually flown (after the decision gate) |
 
+Against opponents (``--opponents``, any tactic seats: the doctrine family's ``league-<i>``,
+the named doctrines): engagement i is the labeller against opponent i mod N, the labeller red
+in the first round of opponents and blue in the next, and only the labeller's rows are
+written. The labeller then flies the maneuver library the AI flies (``--maneuver-config``,
+``--disengage-when-empty``, ``--keep-in-area``), so the rows are the situations its own
+policy meets against opponents that shoot and kill, the ones after a kill included.
+
 Split: **by engagement** — a seeded permutation of the engagement ids, the first
 ``--test-fraction`` of them test, the rest train; no engagement has rows in both.
 
@@ -83,7 +90,9 @@ from bvr_nodes.core.simulation.runner import (
     run_engagement,
 )
 from bvr_nodes.core.tactics import expert
-from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES
+from bvr_nodes.core.tactics.doctrines import DoctrineConfig, keep_in_radius_m
+from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, ManeuverConfig, load_maneuver_config
+from bvr_nodes.core.tactics.seats import POLICIES
 from bvr_nodes.core.tactics.tactics import Tactician
 from bvr_nodes.models import default_actor_path
 
@@ -178,19 +187,65 @@ def _controller(kind: str, path: str | None) -> Controller:
     return _CONTROLLERS[key]
 
 
+@dataclass(frozen=True)
+class Labeller:
+    """Who labels and whom it flies against (module docstring).
+
+    | field | default | meaning |
+    | --- | --- | --- |
+    | threat | ``ignore`` | the expert's threat variant (:data:`~bvr_nodes.core.tactics.expert.THREAT_VARIANTS`) |
+    | opponents | () | opponent seats, cycled over the engagements; () = the expert on both seats, both labelled |
+    | maneuvers | {} | :class:`~bvr_nodes.core.tactics.maneuvers.ManeuverConfig` keys of the labeller's library ({} = the defaults) |
+    | disengage_when_empty | false | the labeller disengages when out of missiles |
+    | keep_in_area | false | the labeller bends its headings away from the area's boundary |
+    """
+
+    threat: str = "ignore"
+    opponents: tuple[str, ...] = ()
+    maneuvers: dict[str, Any] = dataclasses.field(default_factory=dict)
+    disengage_when_empty: bool = False
+    keep_in_area: bool = False
+
+    def sides(self, spec: EngagementSpec) -> dict[str, str]:
+        """Aircraft name → its seat in ``spec`` (:data:`LABELLER` for the labeller's)."""
+        names = [ac.name for ac in spec.scenario.aircraft]
+        if not self.opponents:
+            return dict.fromkeys(names, LABELLER)
+        n = len(self.opponents)
+        opponent = self.opponents[spec.engagement % n]
+        labeller = names[(spec.engagement // n) % len(names)]
+        return {name: LABELLER if name == labeller else opponent for name in names}
+
+
+#: The labeller's seat in :meth:`Labeller.sides` (the expert that labels the rows).
+LABELLER = "labeller"
+
+
 def fly(spec: EngagementSpec, controller: str, actor_path: str | None,
-        sample_every: int, threat: str = "ignore") -> tuple[list[dict[str, str]], dict[str, Any]]:
-    """Fly one engagement; its rows (without ``split``) and a summary for the sidecar; both
-    seats fly (and the rows are labelled by) the expert with threat variant ``threat``
-    (:data:`~bvr_nodes.core.tactics.expert.THREAT_VARIANTS`)."""
+        sample_every: int, labeller: Labeller | None = None
+        ) -> tuple[list[dict[str, str]], dict[str, Any]]:
+    """Fly one engagement; its rows (without ``split``) and a summary for the sidecar: the
+    labeller's seats fly (and label) the expert with its threat variant, the others fly
+    their opponent seat (:class:`Labeller`)."""
+    labeller = labeller or Labeller()
+    threat = labeller.threat
+    sides = labeller.sides(spec)
+    area = DoctrineConfig(area_radius_m=keep_in_radius_m(spec.scenario.rules))
+    config = ManeuverConfig.from_dict(labeller.maneuvers) if labeller.maneuvers else None
     pilots = {}
     for ac in spec.scenario.aircraft:
         # The PID has integrators: one per seat. The actor is stateless: one per process.
         ctrl = make_controller(controller) if controller == "pid" \
             else _controller(controller, actor_path)
-        pilots[ac.name] = TacticalPilot(
-            Tactician("expert", decision_period_s=_GATE.decision_period_s,
-                      hysteresis=_GATE.hysteresis, expert_threat=threat), ctrl)
+        if sides[ac.name] == LABELLER:
+            tactician = Tactician("expert", decision_period_s=_GATE.decision_period_s,
+                                  hysteresis=_GATE.hysteresis, expert_threat=threat,
+                                  config=config, doctrine_config=area,
+                                  disengage_when_empty=labeller.disengage_when_empty,
+                                  keep_in_area=labeller.keep_in_area)
+        else:
+            tactician = Tactician(sides[ac.name], doctrine_config=area)
+        pilots[ac.name] = TacticalPilot(tactician, ctrl)
     result = run_engagement(spec.scenario, pilots, record=True)
     coalition = {a.name: a.coalition for a in spec.scenario.aircraft}
     rows: list[dict[str, str]] = []
@@ -198,6 +253,8 @@ def fly(spec: EngagementSpec, controller: str, actor_path: str | None,
         if rec.step % sample_every:
             continue
         for name, sit in rec.situations.items():
+            if sides[name] != LABELLER:
+                continue
             row = situation_row(sit)
             states = {v: (row[v] or None) for v in fuzzy.ALL_VARIABLES}
             rule = expert.rule_from_states(states, threat)
@@ -212,7 +269,7 @@ def fly(spec: EngagementSpec, controller: str, actor_path: str | None,
     summary = {"engagement": spec.engagement, "seed": spec.seed, "steps": result.steps,
                "sim_time_s": round(result.sim_time_s, 1), "end_reason": result.end_reason,
                "outcome": result.outcome, "status": result.status, "rows": len(rows),
-               "events": dict(sorted(kinds.items())),
+               "events": dict(sorted(kinds.items())), "seats": sides,
                "geometry": {k: round(v, 1) for k, v in spec.geometry.items()},
                "wall_time_s": round(result.wall_time_s, 2)}
     return rows, summary
@@ -224,9 +281,10 @@ def _fly_star(args: tuple) -> tuple[list[dict[str, str]], dict[str, Any]]:
 
 def generate(specs: Sequence[EngagementSpec], controller: str, actor_path: str | None,
              sample_every: int, workers: int, progress: bool = False,
-             threat: str = "ignore") -> Iterable[tuple[list[dict[str, str]], dict[str, Any]]]:
+             labeller: Labeller | None = None
+             ) -> Iterable[tuple[list[dict[str, str]], dict[str, Any]]]:
     """Fly every engagement (in id order, ``workers`` processes); yields (rows, summary)."""
-    jobs = [(s, controller, actor_path, sample_every, threat) for s in specs]
+    jobs = [(s, controller, actor_path, sample_every, labeller) for s in specs]
     if workers <= 1:
         _worker_init(controller)
         for i, job in enumerate(jobs):
@@ -260,7 +318,7 @@ def _sha256(path: Path) -> str:
 def read_rows(path: str | Path) -> list[dict[str, str]]:
     """The rows of a dataset CSV (strings; empty = unknown). The contact columns (C and its
     degrees) may be missing: a dataset written before C existed (a nine-parent fit)."""
-    optional = {v for c in ("C", "T") for v in (c, *(f"mu_{c}_{s}" for s in fuzzy.STATES[c]))}
+    optional = {v for c in ("C", "T", "K") for v in (c, *(f"mu_{c}_{s}" for s in fuzzy.STATES[c]))}
     with open(path, newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
         missing = [c for c in COLUMNS if c not in (reader.fieldnames or ()) and c not in optional]
@@ -274,11 +332,22 @@ def make_dataset(out_dir: str | Path, engagements: int, seed: int = 0, controlle
                  sample_every: int = 5, test_fraction: float = 0.2,
                  out_of_area_grace_s: float = 60.0, scenario: str | None = None,
                  geometry: GeometryConfig | None = None, progress: bool = False,
-                 command: str = "", threat: str = "ignore") -> dict[str, Any]:
+                 command: str = "", labeller: Labeller | None = None) -> dict[str, Any]:
     """Fly, label, split and write ``dataset.csv`` + ``dataset.json``; returns the sidecar
-    (``threat``: the expert's threat variant, :data:`~bvr_nodes.core.tactics.expert.THREAT_VARIANTS`)."""
+    (``labeller``: who labels and against whom, :class:`Labeller`)."""
+    labeller = labeller or Labeller()
+    threat = labeller.threat
     if threat not in expert.THREAT_VARIANTS:
         raise ConfigError(f"--expert-threat: {threat!r} is not one of {expert.THREAT_VARIANTS}")
+    bad = [o for o in labeller.opponents if o not in POLICIES]
+    if bad:
+        raise ConfigError(f"--opponents: {bad} are not tactic seats ({', '.join(POLICIES)})")
+    if "bayes" in labeller.opponents:
+        raise ConfigError("--opponents: bayes needs a network; use the rule seats")
+    try:
+        ManeuverConfig.from_dict(labeller.maneuvers)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"--maneuver-config: {exc}") from exc
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: {controller!r} is not one of {CONTROLLERS}")
     if controller == "actor":
@@ -316,7 +385,7 @@ def make_dataset(out_dir: str | Path, engagements: int, seed: int = 0, controlle
         writer = csv.DictWriter(fh, fieldnames=COLUMNS)
         writer.writeheader()
         for rows, summary in generate(specs, controller, actor_path, sample_every, workers,
-                                      progress, threat):
+                                      progress, labeller):
             part = split[summary["engagement"]]
             summary["split"] = part
             summaries.append(summary)
@@ -333,9 +402,12 @@ def make_dataset(out_dir: str | Path, engagements: int, seed: int = 0, controlle
         "seed": seed, "engagement_seeds": [s.seed for s in specs],
         "controller": {"kind": controller, "actor_path": actor_path,
                        "actor_sha256": _sha256(Path(actor_path)) if actor_path else None},
-        "labeller": "expert", "expert_threat": threat, "tactics": {"policy": "expert",
-                                         "decision_period_s": _GATE.decision_period_s,
-                                         "hysteresis": _GATE.hysteresis},
+        "labeller": "expert", "expert_threat": threat, "tactics": {
+            "policy": "expert", "decision_period_s": _GATE.decision_period_s,
+            "hysteresis": _GATE.hysteresis, "opponents": list(labeller.opponents),
+            "maneuver_config": dict(labeller.maneuvers),
+            "disengage_when_empty": labeller.disengage_when_empty,
+            "keep_in_area": labeller.keep_in_area},
         "scenario": scenario, "max_time_s": max_time_s,
         "out_of_area_grace_s": out_of_area_grace_s, "sample_every_steps": sample_every,
         "geometry": to_dict(geometry), "test_fraction": test_fraction,
@@ -376,6 +448,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--expert-threat", choices=expert.THREAT_VARIANTS, default="ignore",
                     help="how the expert (pilot and labeller) reads the threat parent T "
                     "(default ignore: the hand rules)")
+    ap.add_argument("--opponents", default="", metavar="SEATS",
+                    help="comma-separated opponent seats (league-0,... or the named "
+                    "doctrines), cycled; only the labeller's rows are written (default: the "
+                    "expert on both seats)")
+    ap.add_argument("--maneuver-config", default=None, metavar="YAML",
+                    help="ManeuverConfig keys the labeller flies (e.g. config/tactics_ai.yaml; "
+                    "default: the library defaults)")
+    ap.add_argument("--disengage-when-empty", action="store_true",
+                    help="the labeller disengages when out of missiles")
+    ap.add_argument("--keep-in-area", action="store_true",
+                    help="the labeller keeps its headings inside the operational area")
     args = ap.parse_args(argv)
     command = " ".join(["bvr-make-dataset", *(sys.argv[1:] if argv is None else argv)])
     try:
@@ -383,7 +466,12 @@ def main(argv: list[str] | None = None) -> int:
                             args.actor_path, args.workers, args.max_time_s, args.sample_every,
                             args.test_fraction, args.out_of_area_grace_s, args.scenario,
                             progress=not args.quiet, command=command,
-                            threat=args.expert_threat)
+                            labeller=Labeller(
+                                args.expert_threat,
+                                tuple(o for o in args.opponents.split(",") if o),
+                                (load_maneuver_config(args.maneuver_config)
+                                 if args.maneuver_config else {}),
+                                args.disengage_when_empty, args.keep_in_area))
     except (ConfigError, FileNotFoundError) as exc:
         print(f"bvr-make-dataset: {exc}", file=sys.stderr)
         return 2

@@ -52,6 +52,7 @@ import numpy as np
 
 from bvr_nodes.core.common.config import ConfigError
 from bvr_nodes.core.sensing import fuzzy
+from bvr_nodes.core.tactics import expert
 from bvr_nodes.core.tactics.bayes import PriorConfig, TacticSelector
 from bvr_nodes.core.tactics.maneuvers import MANEUVER_NAMES, load_maneuver_config
 from bvr_nodes.core.tactics.tactic_tables import TacticTables
@@ -69,6 +70,10 @@ Hard = dict[str, str | None]
 Soft = dict[str, dict[str, float]]
 DEFAULT_OUT = model_path("tactics")
 TARGET_ACCURACY = 0.90
+#: ``--parents``: the network's layout by name (``auto``: as the dataset's columns say).
+PARENTS: dict[str, tuple[str, ...]] = {"ten": fuzzy.VARIABLES, "nine": fuzzy.PAPER_VARIABLES,
+                                       "threat": fuzzy.THREAT_VARIABLES,
+                                       "launch": fuzzy.LAUNCH_VARIABLES}
 
 
 def hard_evidence(row: Mapping[str, str]) -> Hard:
@@ -182,8 +187,13 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
           round_trip_rows: int = 2000, disengage_when_empty: bool | None = None,
           keep_in_area: bool | None = None,
           maneuvers: Mapping[str, Any] | None = None,
-          teacher: Mapping[str, str] | None = None) -> dict[str, Any]:
+          teacher: Mapping[str, str] | None = None, parents: str = "auto",
+          relabel_threat: str | None = None) -> dict[str, Any]:
     """Fit on the train split, evaluate on the test split, save; returns the metadata.
+    ``parents``: the layout (:data:`PARENTS`); ``auto`` as the dataset's columns say.
+    ``relabel_threat``: relabel every row with the expert rules of this threat variant
+    (:data:`~bvr_nodes.core.tactics.expert.THREAT_VARIANTS`) from its hard states, before
+    ``teacher``: one flown dataset then yields the network of each variant.
     ``teacher``: relabel every row with this teacher table (key → maneuver where it differs
     from the expert, :func:`~bvr_nodes.training.teacher_table.load_teacher`) before the fit:
     every row of a teacher's dataset (its rows carry ``inside_r_ne``), else the rows of the keys
@@ -203,6 +213,17 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
         rows = read_rows(dataset_dir / sidecar.get("csv", "dataset.csv"))
     except (OSError, ValueError) as exc:
         raise ConfigError(f"--dataset: {exc}") from exc
+    if relabel_threat is not None:
+        if relabel_threat not in expert.THREAT_VARIANTS:
+            raise ConfigError(f"--relabel-threat: {relabel_threat!r} is not one of "
+                              f"{expert.THREAT_VARIANTS}")
+        parent = "K" if relabel_threat.startswith("launch_") else "T"
+        if rows and relabel_threat != "ignore" and parent not in rows[0]:
+            raise ConfigError(f"--relabel-threat {relabel_threat}: {dataset_dir} has no "
+                              f"{parent} column (a dataset written before {parent} existed)")
+        for r in rows:
+            r["expert_maneuver"] = expert.maneuver_from_states(hard_evidence(r),
+                                                               relabel_threat).value
     if teacher is not None:
         if not rows or "inside_r_ne" in rows[0]:
             for r in rows:
@@ -233,10 +254,19 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
     summary = {k: v for k, v in sidecar.items() if k != "per_engagement"}
     # A dataset written before the contact parent C existed has no C column: its labels never
     # saw C, so it fits the paper's nine-parent network (which loads and flies as it did).
-    # The columns a dataset has say its layout: C and T (eleven), C (ten), neither (nine).
+    # ``auto``: the columns a dataset has say its layout: C and T (eleven), C (ten),
+    # neither (nine).
     first = train_rows[0]
-    variables = (fuzzy.PAPER_VARIABLES if "C" not in first
-                 else fuzzy.THREAT_VARIABLES if first.get("T") else fuzzy.VARIABLES)
+    if parents == "auto":
+        variables = (fuzzy.PAPER_VARIABLES if "C" not in first
+                     else fuzzy.THREAT_VARIABLES if first.get("T") else fuzzy.VARIABLES)
+    else:
+        if parents not in PARENTS:
+            raise ConfigError(f"--parents: {parents!r} is not one of {tuple(PARENTS)}")
+        variables = PARENTS[parents]
+        missing = [v for v in variables if v not in first]
+        if missing:
+            raise ConfigError(f"--parents {parents}: {dataset_dir} has no {missing} column")
     selector = TacticSelector.fit(train_ev, train_y, prior, seed, metadata={
         "dataset": summary, "command": command}, variables=variables)
     fit_s = time.perf_counter() - t0
@@ -319,6 +349,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--teacher", default=None, metavar="JSON",
                     help="relabel the rows with this teacher table (a teacher.json, "
                     "bvr_nodes.training.teacher_table, or a subset of one) before the fit")
+    ap.add_argument("--parents", default="auto", choices=("auto", *PARENTS),
+                    help="the network's parents: ten (C), nine (the paper's), threat (ten + "
+                    "T), launch (ten + K); default auto: as the dataset's columns say")
+    ap.add_argument("--relabel-threat", default=None, choices=expert.THREAT_VARIANTS,
+                    help="relabel every row with the expert rules of this threat variant "
+                    "before the fit (one flown dataset, a network per variant)")
     args = ap.parse_args(argv)
     command = " ".join(["bvr-train-tactics", *(sys.argv[1:] if argv is None else argv)])
     try:
@@ -336,7 +372,8 @@ def main(argv: list[str] | None = None) -> int:
             teacher = load_teacher(args.teacher)
         meta = train(args.dataset, args.out, prior, args.seed, command,
                      disengage_when_empty=args.disengage_when_empty,
-                     keep_in_area=args.keep_in_area, maneuvers=maneuvers, teacher=teacher)
+                     keep_in_area=args.keep_in_area, maneuvers=maneuvers, teacher=teacher,
+                     parents=args.parents, relabel_threat=args.relabel_threat)
     except ConfigError as exc:
         print(f"bvr-train-tactics: {exc}", file=sys.stderr)
         return 2

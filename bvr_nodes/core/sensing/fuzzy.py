@@ -34,7 +34,9 @@ centres at ±1 would leave everything "Z"; the boundaries are set where the tact
 altitude, a quarter of the angle-advantage span).
 
 Binary signals W, S, G, F, L (the paper's list "W, S, G, V, F" has V for L) and C (contact, a
-tenth parent that is not the paper's: :mod:`~bvr_nodes.core.sensing.situation`, deviations):
+tenth parent that is not the paper's: :mod:`~bvr_nodes.core.sensing.situation`, deviations),
+and the threat parents T (a shot believed in the air) and K (a launch known), of which a
+network has at most one (the eleven-parent layouts):
 
 | set | shape | μ(x) | hard state |
 | --- | --- | --- | --- |
@@ -53,23 +55,27 @@ from bvr_nodes.core.sensing.situation import Situation
 #: What S_A is (:func:`bvr_nodes.core.sensing.situation.angle_advantage`), recorded with a network.
 S_A_DEFINITION = "angle_advantage"
 
-#: Network variables in canonical order: the four scores, then the binaries (C, then T last).
+#: Network variables in canonical order: the four scores, then the binaries (C, then the
+#: threat parents T and K last).
 SCORE_VARIABLES: tuple[str, ...] = ("S_A", "S_H", "S_V", "S_D")
-BINARY_VARIABLES: tuple[str, ...] = ("W", "S", "G", "F", "L", "C", "T")
+BINARY_VARIABLES: tuple[str, ...] = ("W", "S", "G", "F", "L", "C", "T", "K")
 #: Every variable a network may have, in canonical order.
 ALL_VARIABLES: tuple[str, ...] = SCORE_VARIABLES + BINARY_VARIABLES
-#: The ten parents with contact C (no threat parent T).
-VARIABLES: tuple[str, ...] = ALL_VARIABLES[:-1]
-#: The paper's nine parents (no C, no T).
+#: The ten parents with contact C (no threat parent).
+VARIABLES: tuple[str, ...] = ALL_VARIABLES[:10]
+#: The paper's nine parents (no C, no threat parent).
 PAPER_VARIABLES: tuple[str, ...] = VARIABLES[:-1]
 #: The eleven parents with the threat parent T (the shot belief, :mod:`~bvr_nodes.core.sensing.threat`).
-THREAT_VARIABLES: tuple[str, ...] = ALL_VARIABLES
+THREAT_VARIABLES: tuple[str, ...] = (*VARIABLES, "T")
+#: The eleven parents with the launch parent K (a launch known: indicated, or a heard seeker).
+LAUNCH_VARIABLES: tuple[str, ...] = (*VARIABLES, "K")
 
 #: Situation field feeding each network variable.
 SOURCE_FIELD: dict[str, str] = {
     "S_A": "s_a", "S_H": "s_h", "S_V": "s_v", "S_D": "s_d",
     "W": "w_missile_warning", "S": "s_radar_track", "G": "g_datalink_guidance",
     "F": "f_inside_area", "L": "l_launch_cue", "C": "c_contact", "T": "t_threat",
+    "K": "k_launch_known",
 }
 
 _BINARY = frozenset(BINARY_VARIABLES)

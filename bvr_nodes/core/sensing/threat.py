@@ -27,6 +27,7 @@ at most ``threat_memory_s``.
 | P(unseen shot in the air) | 1 − exp(−Λ) |
 | P(shot in the air) | 1 when a launch was indicated less than its TOF ago, or a seeker is heard (W); else the line above |
 | time to impact | a heard seeker: ``mwr_range_m`` / missile speed, at most; an indicated launch: TOF(R₀) − age; an assumed shot: TOF(R at the first exposed step in the window) − its age; the soonest of those; NaN with no threat |
+| launch known | a seeker is heard (W), or a launch was indicated less than its TOF ago: the evidence part of the belief, without the assumed shots (the network parent K) |
 
 TOF(R) = R / ``threat_missile_speed_mps``; R is own radar range to the emitter when tracked,
 else the emitter's last tracked range, else ``threat_default_range_m``.
@@ -69,6 +70,7 @@ class ThreatEstimate:
 
     shot_probability: float
     time_to_impact_s: float
+    launch_known: bool = False
 
 
 class ShotBelief:
@@ -135,4 +137,4 @@ class ShotBelief:
         else:
             prob = 1.0 - math.exp(-max(self._hazard, 0.0))
         tti = max(min(times), 0.0) if times and prob > 0.0 else NAN
-        return ThreatEstimate(prob, tti)
+        return ThreatEstimate(prob, tti, bool(warned or self._launches))

@@ -576,7 +576,8 @@ class World:
         return {"rwr_tracked": bool(emitters), "rwr_bearing_rad": rwr_bearing,
                 "rwr_launch": bool(shown), "rwr_launch_bearing_rad": launch_bearing,
                 "threat_shot_probability": est.shot_probability,
-                "threat_time_to_impact_s": est.time_to_impact_s}
+                "threat_time_to_impact_s": est.time_to_impact_s,
+                "threat_launch_known": est.launch_known}
 
     def _decide(self, t1: float, out: list[Event]) -> None:
         spent = self._spent() if self.scenario.team.end_when_spent else set()

@@ -38,14 +38,15 @@ Its rule book (first match wins):
 | 9 | S | climbing_expansion (commit) |
 | 10 | no track | s_maneuver about P_az (search) |
 
-Three disjoint sets (:data:`SETS`), each drawn with its own seed; the first two members of each
-are forced to shoot early and well (a first-track shooter inside 30–45 km that cranks and
+Three disjoint sets (:data:`SETS`), each drawn with its own seed (members in draw order, so a
+set that grows keeps the members it had); the first two members of each are forced to shoot
+early and well (a first-track shooter inside 30–45 km that cranks and
 beam-drags, and a straight-back shooter), the rest are free draws:
 
 | set | members | use |
 | --- | --- | --- |
-| ``league`` | 8 | training opponents |
-| ``validation`` | 6 | decides what ships |
+| ``league`` | 24 | training opponents |
+| ``validation`` | 12 | decides what ships |
 | ``test`` | 6 | reported once per shipped AI, never used to choose |
 
 A member's seat and policy name is ``<set>-<i>`` (``test-0``); :func:`member_params` gives its
@@ -76,7 +77,8 @@ SHOTS = ("first_track", "r_max", "r_ne")
 WARNING_DEFENCES = ("drag", "beam", "beam_drag", "notch")
 EMPTY = ("disengage", "press")
 #: Set name → (seed, members).
-SETS: dict[str, tuple[int, int]] = {"league": (101, 8), "validation": (202, 6), "test": (303, 6)}
+SETS: dict[str, tuple[int, int]] = {"league": (101, 24), "validation": (202, 12),
+                                    "test": (303, 6)}
 NOTCH_ALTITUDE_M = 2000.0
 DRAG_SPEED_MPS = 340.0
 

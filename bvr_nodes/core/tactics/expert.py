@@ -35,9 +35,12 @@ Why, rule by rule:
 8. A track was held and lost: search; the S pattern about the last track bearing (then P_az)
    sweeps a wider radar sector while it advances.
 
-The threat parent T (a shot at us believed in the air, :mod:`~bvr_nodes.core.sensing.threat`)
-is read by the hand rules only through a *threat variant* (:data:`THREAT_VARIANTS`); the
-plain expert (``ignore``, the default and the ``expert`` seat) flies the table above:
+The threat parents, T (a shot at us believed in the air, :mod:`~bvr_nodes.core.sensing.threat`)
+and K (a launch known: indicated by the RWR, or a heard seeker), are read by the hand rules only
+through a *threat variant* (:data:`THREAT_VARIANTS`); the plain expert (``ignore``, the default
+and the ``expert`` seat) flies the table above. A variant named ``launch_<v>`` adds the rule of
+``<v>`` on K instead of T: it defends from an indicated launch on, and never on the belief's
+assumed shots (``results/threats``: reading those cost every variant on the league).
 
 | variant | rule added (W = N, T = Y) | why |
 | --- | --- | --- |
@@ -45,6 +48,7 @@ plain expert (``ignore``, the default and the ``expert`` seat) flies the table a
 | ``defend`` | before rule 3: tail_escape (drag from the shooter's RWR bearing) | the fly-outs (``results/missile_defence``): a drag begun at launch defeats every shot from 25 km and beyond; begun at the warning only 1 in 3 at 25 km |
 | ``support_then_defend`` | after rule 3 (own missile supported first): tail_escape | a shot of ours already in the air is worth finishing; defend as soon as it needs no support |
 | ``shoot_support_defend`` | after rule 4 (own shot and its support first): tail_escape | shoot first, support the shot, then defend: the belief turns on about where the opponent's R_max begins, before own fire zone, so the variants above never fire at an opponent that holds us in its radar |
+| ``defend_before_breakthrough`` | before rule 7 (C = N: no contact yet, or the opponent just shot down): tail_escape | a trade: in the AI's league rounds most of its losses come after its own kill, from the dead shooter's missile still in the air while the AI breaks through toward it (``results/threats``) |
 
 S_A and S_V are left out on purpose: these are the hand rules of a pilot who does not weigh
 aspect (S_A, the angle advantage) or a speed difference, the baseline the learned teachers
@@ -77,9 +81,12 @@ RULES: tuple[tuple[int, Maneuver, str], ...] = (
 )
 
 
-#: How the hand rules read the threat parent T (module table).
-THREAT_VARIANTS: tuple[str, ...] = ("ignore", "defend", "support_then_defend",
-                                     "shoot_support_defend")
+#: The rules added on the threat parent (module table), without the parent's prefix.
+_THREAT_RULES: tuple[str, ...] = ("defend", "support_then_defend", "shoot_support_defend",
+                                  "defend_before_breakthrough")
+#: How the hand rules read a threat parent (module table): on T, or on K (``launch_``).
+THREAT_VARIANTS: tuple[str, ...] = ("ignore", *_THREAT_RULES,
+                                     *(f"launch_{v}" for v in _THREAT_RULES))
 #: The rule number of the threat rule (it follows the eight of :data:`RULES`).
 THREAT_RULE = 9
 
@@ -87,7 +94,9 @@ THREAT_RULE = 9
 def rule_from_states(states: Mapping[str, str | None], threat: str = "ignore") -> int:
     """Number of the first rule (module table) that matches the hard ``states``; with a
     threat variant other than ``ignore``, :data:`THREAT_RULE` where it applies."""
-    believed = threat != "ignore" and states.get("T") == fuzzy.YES
+    parent = "K" if threat.startswith("launch_") else "T"
+    threat = threat.removeprefix("launch_")
+    believed = threat != "ignore" and states.get(parent) == fuzzy.YES
     if states.get("W") == fuzzy.YES:
         return 1
     if states.get("F") == fuzzy.NO:
@@ -100,14 +109,14 @@ def rule_from_states(states: Mapping[str, str | None], threat: str = "ignore") -
         return THREAT_RULE
     if states.get("L") == fuzzy.YES:
         return 4
-    if believed:
+    if believed and threat in ("defend", "support_then_defend", "shoot_support_defend"):
         return THREAT_RULE
     if states.get("S") == fuzzy.YES:
         if states.get("S_D") != "S" or states.get("S_H") == "P":
             return 5
         return 6
     if states.get("C") == fuzzy.NO:
-        return 7
+        return THREAT_RULE if believed else 7
     return 8
 
 

@@ -9,7 +9,7 @@ freely) and the fire flag. Every setpoint is finite: missing information falls b
 | --- | --- | --- | --- | --- | --- | --- |
 | directional_attack | P_az | 6000 m | 280 m/s | 0.8 | no | P_az → own heading |
 | climbing_expansion | T_az | 8000 m | 280 m/s | 0.5 | no | T_az → T_last → P_az → own heading |
-| tail_escape | M_az + π | 6000 m | 300 m/s | 0.0 | no (``shoot_back``: L and not G) | M_az + π → T_az + π → RWR bearing + π → own |
+| tail_escape | M_az + π | 6000 m | 300 m/s | 0.0 | no (``shoot_back``: L and not G) | M_az + π → T_az + π → RWR bearing + π → T_last + π → own |
 | offset_guidance | G_az + π/6 | 6000 m | 280 m/s | 0.8 | no | G_az + π/6 → T_az + π/6 → own |
 | s_maneuver | C_az = base ± A | 6000 m | 280 m/s | 0.3 | no | base: T_az → T_last → P_az → own |
 | weapon_launch | hold own | hold own | hold own | 1.0 | L and not G | directional-attack values |
@@ -331,9 +331,10 @@ def setpoint(maneuver: Maneuver | str, situation: Situation, config: ManeuverCon
                     pursuit_speed_mps(config.climbing_expansion, situation, config))
     if m is Maneuver.TAIL_ESCAPE:
         # Run from the missile; without its bearing, from the launcher's track, else from
-        # the emitter the radar warning receiver hears.
+        # the emitter the radar warning receiver hears, else from where the track was last
+        # (a shooter just shot down: its missile may still be in the air).
         away = _first_finite(situation.missile_bearing_rad + math.pi, t_az + math.pi,
-                             situation.rwr_bearing_rad + math.pi, own)
+                             situation.rwr_bearing_rad + math.pi, t_last + math.pi, own)
         offset = config.escape_offset_rad
         if situation.delta_h_m >= config.notch_above_m:  # False for NaN: no track
             offset = math.pi / 2.0

@@ -58,9 +58,9 @@ MANEUVER_NODE = "Maneuver"
 VARIABLES = fuzzy.VARIABLES
 STATES: dict[str, tuple[str, ...]] = {**fuzzy.STATES, MANEUVER_NODE: MANEUVER_NAMES}
 #: Parent sets a network may have: the ten with C, the paper's nine, or eleven with the
-#: threat parent T.
+#: threat parent T or the launch parent K.
 LAYOUTS: tuple[tuple[str, ...], ...] = (VARIABLES, fuzzy.PAPER_VARIABLES,
-                                        fuzzy.THREAT_VARIABLES)
+                                        fuzzy.THREAT_VARIABLES, fuzzy.LAUNCH_VARIABLES)
 
 
 def table_shape(variables: Sequence[str] = VARIABLES) -> tuple[int, ...]:
@@ -73,8 +73,8 @@ def check_layout(variables: Sequence[str]) -> tuple[str, ...]:
     variables = tuple(variables)
     if variables not in LAYOUTS:
         raise ValueError(f"variables {list(variables)}, expected {list(VARIABLES)} "
-                         f"(or the paper's nine, {list(fuzzy.PAPER_VARIABLES)}, or with T, "
-                         f"{list(fuzzy.THREAT_VARIABLES)})")
+                         f"(or the paper's nine, {list(fuzzy.PAPER_VARIABLES)}, or with T or K "
+                         f"last, {list(fuzzy.THREAT_VARIABLES)})")
     return variables
 
 

@@ -74,24 +74,26 @@ def test_an_indicated_launch_is_certain_until_its_time_of_flight_ends():
     belief = ShotBelief(PARAMS)
     est = belief.update(0.0, True, 30_000.0, 40_000.0, True, False)
     assert est.shot_probability == 1.0 and est.time_to_impact_s == pytest.approx(30.0)
-    assert est.launch_known
+    assert est.known_time_to_impact_s == pytest.approx(30.0)
     p = fly_belief(belief, 35.0, rwr_on=False)
     assert p[int(29.0 / 0.2) - 1] == 1.0 and p[-1] == 0.0
-    assert not belief.update(36.0, False, math.nan, math.nan, False, False).launch_known
+    assert math.isnan(belief.update(36.0, False, math.nan, math.nan, False,
+                                    False).known_time_to_impact_s)
 
 
 def test_assumed_shots_never_make_a_launch_known():
     belief = ShotBelief(PARAMS)
     fly_belief(belief, 30.0)  # long inside its range: the belief is near certain
     est = belief.update(30.2, True, 30_000.0, 40_000.0, False, False)
-    assert est.shot_probability > 0.9 and not est.launch_known
+    assert est.shot_probability > 0.9 and math.isfinite(est.time_to_impact_s)
+    assert math.isnan(est.known_time_to_impact_s)
 
 
 def test_a_heard_seeker_is_certain():
     belief = ShotBelief(PARAMS)
     est = belief.update(0.0, False, math.nan, math.nan, False, True)
     assert est.shot_probability == 1.0 and math.isfinite(est.time_to_impact_s)
-    assert est.launch_known
+    assert est.known_time_to_impact_s == est.time_to_impact_s
 
 
 def _two_ship(share: float, range_m: float = 30_000.0):
@@ -118,12 +120,15 @@ def test_world_rwr_hears_the_opponent_radar_and_the_indicated_launch(share: floa
     assert rep.rwr_launch is (share == 1.0)
     assert rep.threat_shot_probability == 1.0 if share == 1.0 else \
         rep.threat_shot_probability < 0.5
-    assert rep.threat_launch_known is (share == 1.0)
+    # A 30 km shot is due in 30 s (range / 1000 m/s): K waits for the horizon (25 s).
+    assert math.isfinite(rep.threat_known_time_to_impact_s) is (share == 1.0)
+    assert fuzzy.hard_states(assess(world.states["blue"], rep))["K"] == "N"
+    for _ in range(int(5.0 / 0.2)):
+        world.step(hold)
+    rep = world.sensor_report("blue")
     assert fuzzy.hard_states(assess(world.states["blue"], rep))["K"] == (
         "Y" if share == 1.0 else "N")
-    for _ in range(int(3.0 / 0.2)):
-        world.step(hold)
-    assert not world.sensor_report("blue").rwr_launch  # shown rwr_launch_hold_s (2 s)
+    assert not rep.rwr_launch  # shown rwr_launch_hold_s (2 s)
     # Red hears blue's radar as well: blue flies nose on at it.
     assert world.sensor_report("red").rwr_tracked
 

@@ -26,7 +26,7 @@ are NaN (no radar track → no target position), never zero.
 | rwr_launch_bearing_rad | rad | compass bearing to the shooter of the indicated launch (NaN if none) |
 | threat_shot_probability | - | shot belief: P(an opponent missile is in the air at us) from the RWR, the launch indications, own track of the emitter and the warning (:mod:`~bvr_nodes.core.sensing.threat`) |
 | threat_time_to_impact_s | s | shot belief: estimated time to impact of the soonest believed missile (NaN: none believed) |
-| threat_launch_known | 0/1 | shot belief, evidence only: a seeker heard, or an indicated launch whose missile may still be in the air (K) |
+| threat_known_time_to_impact_s | s | shot belief, evidence only (a heard seeker, an indicated launch whose missile may still be in the air): its estimated time to impact (NaN: none known; K) |
 
 Sensor models (parameters in :class:`~bvr_nodes.core.common.config.SensorsConfig`):
 
@@ -102,7 +102,7 @@ class SensorReport(NamedVector):
     rwr_launch_bearing_rad: float = NAN
     threat_shot_probability: float = 0.0
     threat_time_to_impact_s: float = NAN
-    threat_launch_known: bool = False
+    threat_known_time_to_impact_s: float = NAN
 
 
 @dataclass(frozen=True, slots=True)

@@ -45,7 +45,7 @@ Threat awareness (:mod:`~bvr_nodes.core.sensing.threat`; inputs beyond the paper
 | symbol | field | unit | definition |
 | --- | --- | --- | --- |
 | T | ``t_threat`` | 0/1 | a shot at us is probably in the air and due soon: ``threat_shot_probability`` ≥ :data:`THREAT_THRESHOLD` and ``threat_time_to_impact_s`` ≤ :data:`THREAT_HORIZON_S` (a heard seeker, W, counts) |
-| K | ``k_launch_known`` | 0/1 | a shot at us is known to be in the air: a launch indication less than its time of flight ago, or a heard seeker (W); the belief's evidence without its assumed shots, so K is set from the launch on for the indicated share of launches (``threat_launch_known``) |
+| K | ``k_launch_known`` | 0/1 | a shot at us is known to be in the air and due soon: the belief's evidence without its assumed shots (a launch indication less than its time of flight ago, or a heard seeker, W) with ``threat_known_time_to_impact_s`` ≤ :data:`THREAT_HORIZON_S`; so K is set at the launch of a near shot (25 km and closer) and before the warning of a far one, for the indicated share of launches |
 | | ``threat_shot_probability`` | - | the shot belief (sensors) |
 | | ``threat_time_to_impact_s`` | s | its estimated time to impact (NaN: no threat) |
 | | ``rwr_bearing_rad`` | rad | compass bearing to the emitter that holds us (NaN: none) |
@@ -259,7 +259,7 @@ def assess(own: AircraftState, report: SensorReport) -> Situation:
                       and report.threat_time_to_impact_s <= THREAT_HORIZON_S),
         threat_shot_probability=report.threat_shot_probability,
         threat_time_to_impact_s=report.threat_time_to_impact_s,
-        k_launch_known=bool(report.threat_launch_known),
+        k_launch_known=bool(report.threat_known_time_to_impact_s <= THREAT_HORIZON_S),
         rwr_bearing_rad=report.rwr_bearing_rad,
         rwr_launch=bool(report.rwr_launch),
     )

@@ -27,7 +27,7 @@ at most ``threat_memory_s``.
 | P(unseen shot in the air) | 1 − exp(−Λ) |
 | P(shot in the air) | 1 when a launch was indicated less than its TOF ago, or a seeker is heard (W); else the line above |
 | time to impact | a heard seeker: ``mwr_range_m`` / missile speed, at most; an indicated launch: TOF(R₀) − age; an assumed shot: TOF(R at the first exposed step in the window) − its age; the soonest of those; NaN with no threat |
-| launch known | a seeker is heard (W), or a launch was indicated less than its TOF ago: the evidence part of the belief, without the assumed shots (the network parent K) |
+| known time to impact | the same over the evidence alone, without the assumed shots: a heard seeker, or an indicated launch less than its TOF ago; NaN with neither (the network parent K sets when it is due soon) |
 
 TOF(R) = R / ``threat_missile_speed_mps``; R is own radar range to the emitter when tracked,
 else the emitter's last tracked range, else ``threat_default_range_m``.
@@ -70,7 +70,7 @@ class ThreatEstimate:
 
     shot_probability: float
     time_to_impact_s: float
-    launch_known: bool = False
+    known_time_to_impact_s: float = NAN
 
 
 class ShotBelief:
@@ -126,15 +126,17 @@ class ShotBelief:
         if launch_indicated:
             self._launches.append((time_s, self._tof_s(emitter_range_m)))
         self._launches = [(t, tof) for t, tof in self._launches if time_s - t < tof]
-        times = [tof - (time_s - t) for t, tof in self._launches]
+        # Evidence first (indicated launches, a heard seeker), then the assumed shots.
+        known = [tof - (time_s - t) for t, tof in self._launches]
+        if warned:
+            known.append(p.mwr_range_m / p.missile_speed_mps)
+        times = list(known)
         if self._exposed:
             t0, _, tof0 = self._exposed[0]
             times.append(tof0 - (time_s - t0))
-        if warned:
-            times.append(p.mwr_range_m / p.missile_speed_mps)
         if warned or self._launches:
             prob = 1.0
         else:
             prob = 1.0 - math.exp(-max(self._hazard, 0.0))
         tti = max(min(times), 0.0) if times and prob > 0.0 else NAN
-        return ThreatEstimate(prob, tti, bool(warned or self._launches))
+        return ThreatEstimate(prob, tti, max(min(known), 0.0) if known else NAN)

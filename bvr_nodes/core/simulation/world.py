@@ -577,7 +577,7 @@ class World:
                 "rwr_launch": bool(shown), "rwr_launch_bearing_rad": launch_bearing,
                 "threat_shot_probability": est.shot_probability,
                 "threat_time_to_impact_s": est.time_to_impact_s,
-                "threat_launch_known": est.launch_known}
+                "threat_known_time_to_impact_s": est.known_time_to_impact_s}
 
     def _decide(self, t1: float, out: list[Event]) -> None:
         spent = self._spent() if self.scenario.team.end_when_spent else set()

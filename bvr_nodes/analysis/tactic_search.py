@@ -15,7 +15,13 @@ geometries as the incumbent, so that the rounds are exactly paired.
 | 4 | the paired effect of W − L per round over the incumbent (the first candidate), pooled and per opponent, 95 % intervals clustered by geometry | ``search.json``, ``search.md`` |
 
 The candidate ``shipped`` is the network of ``--network`` as it is (steps 1–2 skipped): the
-usual incumbent. The rule that picks the winner is fixed before the run (:func:`passes`): the
+usual incumbent. The candidate ``outcomes`` learns from the outcomes of the others' flights
+instead of taking one rule whole: its dataset pools the rows of every other candidate that
+reads K or no threat parent (``ignore`` and the ``launch_`` rules), each engagement weighted
+by how it ended for the labeller (:data:`OUTCOME_WEIGHTS`: a win counts twice, a draw once, a
+loss not at all), and pgmpy's Bayesian estimation fits the eleven parents with K on them.
+Where the rules agree the labels do too; where they differ, the posterior is the share of
+their rows that ended well, so it spreads where the outcomes do not separate the rules. The rule that picks the winner is fixed before the run (:func:`passes`): the
 pooled interval lies above 0 and no opponent's interval lies below 0; of those that pass, the
 largest pooled effect wins, else the incumbent stays. The winner is a proposal: what ships is
 decided on the validation set, and the test set is flown once for what ships.
@@ -30,9 +36,11 @@ Usage: ``bvr-search-tactics --candidates shipped,launch_shoot_support_defend,...
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -53,6 +61,10 @@ from bvr_nodes.training import dataset, train_tactics
 
 #: The candidate that is the ``--network`` as it is.
 SHIPPED = "shipped"
+#: The candidate fitted on the other candidates' rows, weighted by outcome (module docstring).
+OUTCOMES = "outcomes"
+#: How many times a dataset row counts in ``outcomes``, by the labeller's result.
+OUTCOME_WEIGHTS: dict[str, int] = {"win": 2, "draw": 1, "loss": 0}
 
 
 def parents_of(variant: str) -> str:
@@ -96,6 +108,39 @@ class Search:
     controller: str = "actor"
 
 
+def pooled_sources(candidates: Sequence[str]) -> list[str]:
+    """The candidates whose rows :data:`OUTCOMES` pools: those without T."""
+    return [c for c in candidates if c not in (SHIPPED, OUTCOMES) and parents_of(c) != "threat"]
+
+
+def pool_by_outcome(sources: Sequence[Path], out: Path) -> dict[str, Any]:
+    """Write ``out/dataset.csv`` + ``dataset.json``: the rows of the datasets ``sources``
+    repeated :data:`OUTCOME_WEIGHTS` times by the labeller's result in their engagement;
+    returns the sidecar (its ``pooled`` key: rows kept per source and result)."""
+    out.mkdir(parents=True, exist_ok=True)
+    kept: dict[str, dict[str, int]] = {}
+    with open(out / "dataset.csv", "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=dataset.COLUMNS)
+        writer.writeheader()
+        for src in sources:
+            side = json.loads((src / "dataset.json").read_text(encoding="utf-8"))
+            result = {}
+            for e in side["per_engagement"]:
+                colour = next(c for c, seat in e["seats"].items() if seat == dataset.LABELLER)
+                result[str(e["engagement"])] = e["outcome"][colour]
+            counts = kept.setdefault(src.parent.name, {r: 0 for r in OUTCOME_WEIGHTS})
+            for row in dataset.read_rows(src / side.get("csv", "dataset.csv")):
+                r = result[row["engagement"]]
+                counts[r] += 1
+                row["engagement"] = f"{src.parent.name}:{row['engagement']}"
+                writer.writerows([row] * OUTCOME_WEIGHTS[r])
+    sidecar = {"csv": "dataset.csv", "labeller": "outcome-weighted pool",
+               "weights": OUTCOME_WEIGHTS, "pooled": kept,
+               "sources": [str(s) for s in sources]}
+    (out / "dataset.json").write_text(json.dumps(sidecar, indent=1) + "\n", encoding="utf-8")
+    return sidecar
+
+
 def candidate_network(search: Search, c: str) -> str:
     """The network file candidate ``c`` is flown as: ``--network`` for :data:`SHIPPED`, else
     its own fit (steps 1–2, skipped when done)."""
@@ -103,6 +148,18 @@ def candidate_network(search: Search, c: str) -> str:
         return search.network
     folder = search.out / c
     stem = folder / "tactics"
+    if c == OUTCOMES:
+        before = search.candidates[:search.candidates.index(OUTCOMES)]
+        sources = [search.out / s / "dataset" for s in pooled_sources(before)]
+        if not sources:
+            raise ValueError(f"--candidates: {OUTCOMES} needs ignore or a launch_ rule before it")
+        if not (folder / "dataset" / "dataset.json").is_file():
+            pool_by_outcome(sources, folder / "dataset")
+        if not stem.with_suffix(".npz").is_file():
+            train_tactics.train(folder / "dataset", stem, disengage_when_empty=True,
+                                keep_in_area=True, maneuvers=search.maneuvers,
+                                parents="launch", command=f"bvr-search-tactics {OUTCOMES}")
+        return str(stem.with_suffix(".npz"))
     if not (folder / "dataset" / "dataset.json").is_file():
         dataset.make_dataset(
             folder / "dataset", search.engagements, seed=search.dataset_seed,
@@ -195,8 +252,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="bvr-search-tactics",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--candidates", required=True,
-                    help=f"comma-separated: {SHIPPED} (the --network as it is) or threat "
-                    f"variants ({', '.join(expert.THREAT_VARIANTS)}); the first is the incumbent")
+                    help=f"comma-separated: {SHIPPED} (the --network as it is), threat "
+                    f"variants ({', '.join(expert.THREAT_VARIANTS)}) or {OUTCOMES} (the "
+                    "others' rows weighted by outcome, after them); the first is the incumbent")
     ap.add_argument("--opponents", default="league",
                     help="a doctrine-family set (league, validation, test) or comma-separated "
                     "rule seats (default: league)")
@@ -224,10 +282,14 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         candidates = tuple(c for c in args.candidates.split(",") if c)
-        bad = [c for c in candidates if c != SHIPPED and c not in expert.THREAT_VARIANTS]
+        bad = [c for c in candidates
+               if c not in (SHIPPED, OUTCOMES) and c not in expert.THREAT_VARIANTS]
         if len(candidates) < 2 or bad or len(set(candidates)) < len(candidates):
-            raise ValueError(f"--candidates: need two or more distinct names of {SHIPPED} or "
-                             f"{expert.THREAT_VARIANTS}, got {list(candidates)}")
+            raise ValueError(f"--candidates: need two or more distinct names of {SHIPPED}, "
+                             f"{OUTCOMES} or {expert.THREAT_VARIANTS}, got {list(candidates)}")
+        if OUTCOMES in candidates and not pooled_sources(
+                candidates[:candidates.index(OUTCOMES)]):
+            raise ValueError(f"--candidates: {OUTCOMES} needs ignore or a launch_ rule before it")
         if args.rounds < 1 or args.engagements < 1 or args.workers < 1:
             raise ValueError("--rounds, --engagements and --workers must be at least 1")
         if args.max_time_s is not None and not 1.0 <= args.max_time_s <= 36_000.0:

@@ -5,7 +5,7 @@
 
 | argument | default | meaning |
 | --- | --- | --- |
-| ``blue`` | ``expert`` | blue seat: ``expert``, ``bayes``, ``aggressive``, ``disciplined``, ``defensive``, a doctrine family member (``league-0`` ... ``league-7``, ``validation-0`` ... ``-5``, ``test-0`` ... ``-5``), ``scripted`` or ``external`` (``human`` needs a terminal: use ``bvr-engage --blue human``) |
+| ``blue`` | ``expert`` | blue seat: ``expert``, ``bayes``, ``aggressive``, ``disciplined``, ``defensive``, a doctrine family member (``league-0`` ... ``league-23``, ``validation-0`` ... ``-11``, ``test-0`` ... ``-5``), ``scripted`` or ``external`` (``human`` needs a terminal: use ``bvr-engage --blue human``) |
 | ``scenario`` | ``""`` | scenario YAML; empty = the package's ``config/scenario_default.yaml`` |
 | ``bag`` | ``""`` | record to this bag folder (must not exist); empty = no recorder |
 | ``seed`` | ``-1`` | the engagement's seed (``simulator_node`` ``seed``); -1 = the scenario's |
@@ -44,12 +44,34 @@ SEAT_NODES = {
     "league-5": ("situation_node", "tactics_node", "actor_node"),
     "league-6": ("situation_node", "tactics_node", "actor_node"),
     "league-7": ("situation_node", "tactics_node", "actor_node"),
+    "league-8": ("situation_node", "tactics_node", "actor_node"),
+    "league-9": ("situation_node", "tactics_node", "actor_node"),
+    "league-10": ("situation_node", "tactics_node", "actor_node"),
+    "league-11": ("situation_node", "tactics_node", "actor_node"),
+    "league-12": ("situation_node", "tactics_node", "actor_node"),
+    "league-13": ("situation_node", "tactics_node", "actor_node"),
+    "league-14": ("situation_node", "tactics_node", "actor_node"),
+    "league-15": ("situation_node", "tactics_node", "actor_node"),
+    "league-16": ("situation_node", "tactics_node", "actor_node"),
+    "league-17": ("situation_node", "tactics_node", "actor_node"),
+    "league-18": ("situation_node", "tactics_node", "actor_node"),
+    "league-19": ("situation_node", "tactics_node", "actor_node"),
+    "league-20": ("situation_node", "tactics_node", "actor_node"),
+    "league-21": ("situation_node", "tactics_node", "actor_node"),
+    "league-22": ("situation_node", "tactics_node", "actor_node"),
+    "league-23": ("situation_node", "tactics_node", "actor_node"),
     "validation-0": ("situation_node", "tactics_node", "actor_node"),
     "validation-1": ("situation_node", "tactics_node", "actor_node"),
     "validation-2": ("situation_node", "tactics_node", "actor_node"),
     "validation-3": ("situation_node", "tactics_node", "actor_node"),
     "validation-4": ("situation_node", "tactics_node", "actor_node"),
     "validation-5": ("situation_node", "tactics_node", "actor_node"),
+    "validation-6": ("situation_node", "tactics_node", "actor_node"),
+    "validation-7": ("situation_node", "tactics_node", "actor_node"),
+    "validation-8": ("situation_node", "tactics_node", "actor_node"),
+    "validation-9": ("situation_node", "tactics_node", "actor_node"),
+    "validation-10": ("situation_node", "tactics_node", "actor_node"),
+    "validation-11": ("situation_node", "tactics_node", "actor_node"),
     "test-0": ("situation_node", "tactics_node", "actor_node"),
     "test-1": ("situation_node", "tactics_node", "actor_node"),
     "test-2": ("situation_node", "tactics_node", "actor_node"),

@@ -21,9 +21,11 @@ reads K or no threat parent (``ignore`` and the ``launch_`` rules), each engagem
 by how it ended for the labeller (:data:`OUTCOME_WEIGHTS`: a win counts twice, a draw once, a
 loss not at all), and pgmpy's Bayesian estimation fits the eleven parents with K on them.
 Where the rules agree the labels do too; where they differ, the posterior is the share of
-their rows that ended well, so it spreads where the outcomes do not separate the rules. The rule that picks the winner is fixed before the run (:func:`passes`): the
-pooled interval lies above 0 and no opponent's interval lies below 0; of those that pass, the
-largest pooled effect wins, else the incumbent stays. The winner is a proposal: what ships is
+their rows that ended well, so it spreads where the outcomes do not separate the rules.
+
+The rule that picks the winner is fixed before the run (:func:`passes`): the pooled interval
+lies above 0 and no opponent's interval lies below 0; of those that pass, the largest pooled
+effect wins, else the incumbent stays. The winner is a proposal: what ships is
 decided on the validation set, and the test set is flown once for what ships.
 
 Every step is skipped when its output exists, so a stopped search resumes.
@@ -68,11 +70,10 @@ OUTCOME_WEIGHTS: dict[str, int] = {"win": 2, "draw": 1, "loss": 0}
 
 
 def parents_of(variant: str) -> str:
-    """The ``--parents`` layout a variant's network needs: ten for ``ignore``, ten + K for
-    the ``launch_`` rules, ten + T for the others."""
-    if variant == "ignore":
-        return "ten"
-    return "launch" if variant.startswith("launch_") else "threat"
+    """The ``--parents`` layout a variant's network needs (:data:`OUTCOMES`: ten + K)."""
+    if variant == OUTCOMES:
+        return "launch"
+    return {None: "ten", "K": "launch", "T": "threat"}[expert.threat_parent(variant)]
 
 
 def opponent_seats(text: str) -> tuple[str, ...]:
@@ -110,7 +111,8 @@ class Search:
 
 def pooled_sources(candidates: Sequence[str]) -> list[str]:
     """The candidates whose rows :data:`OUTCOMES` pools: those without T."""
-    return [c for c in candidates if c not in (SHIPPED, OUTCOMES) and parents_of(c) != "threat"]
+    return [c for c in candidates
+            if c not in (SHIPPED, OUTCOMES) and expert.threat_parent(c) != "T"]
 
 
 def pool_by_outcome(sources: Sequence[Path], out: Path) -> dict[str, Any]:
@@ -148,19 +150,11 @@ def candidate_network(search: Search, c: str) -> str:
         return search.network
     folder = search.out / c
     stem = folder / "tactics"
-    if c == OUTCOMES:
+    if c == OUTCOMES and not (folder / "dataset" / "dataset.json").is_file():
         before = search.candidates[:search.candidates.index(OUTCOMES)]
-        sources = [search.out / s / "dataset" for s in pooled_sources(before)]
-        if not sources:
-            raise ValueError(f"--candidates: {OUTCOMES} needs ignore or a launch_ rule before it")
-        if not (folder / "dataset" / "dataset.json").is_file():
-            pool_by_outcome(sources, folder / "dataset")
-        if not stem.with_suffix(".npz").is_file():
-            train_tactics.train(folder / "dataset", stem, disengage_when_empty=True,
-                                keep_in_area=True, maneuvers=search.maneuvers,
-                                parents="launch", command=f"bvr-search-tactics {OUTCOMES}")
-        return str(stem.with_suffix(".npz"))
-    if not (folder / "dataset" / "dataset.json").is_file():
+        pool_by_outcome([search.out / s / "dataset" for s in pooled_sources(before)],
+                        folder / "dataset")
+    elif not (folder / "dataset" / "dataset.json").is_file():
         dataset.make_dataset(
             folder / "dataset", search.engagements, seed=search.dataset_seed,
             controller=search.controller, workers=search.workers,

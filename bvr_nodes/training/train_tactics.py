@@ -217,8 +217,8 @@ def train(dataset_dir: str | Path, out: str | Path = DEFAULT_OUT,
         if relabel_threat not in expert.THREAT_VARIANTS:
             raise ConfigError(f"--relabel-threat: {relabel_threat!r} is not one of "
                               f"{expert.THREAT_VARIANTS}")
-        parent = "K" if relabel_threat.startswith("launch_") else "T"
-        if rows and relabel_threat != "ignore" and parent not in rows[0]:
+        parent = expert.threat_parent(relabel_threat)
+        if rows and parent is not None and parent not in rows[0]:
             raise ConfigError(f"--relabel-threat {relabel_threat}: {dataset_dir} has no "
                               f"{parent} column (a dataset written before {parent} existed)")
         for r in rows:

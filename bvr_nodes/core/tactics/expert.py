@@ -87,6 +87,14 @@ _THREAT_RULES: tuple[str, ...] = ("defend", "support_then_defend", "shoot_suppor
 #: How the hand rules read a threat parent (module table): on T, or on K (``launch_``).
 THREAT_VARIANTS: tuple[str, ...] = ("ignore", *_THREAT_RULES,
                                      *(f"launch_{v}" for v in _THREAT_RULES))
+def threat_parent(threat: str) -> str | None:
+    """The parent a threat variant reads: ``K`` for the ``launch_`` ones, ``T`` for the
+    others, ``None`` for ``ignore``."""
+    if threat == "ignore":
+        return None
+    return "K" if threat.startswith("launch_") else "T"
+
+
 #: The rule number of the threat rule (it follows the eight of :data:`RULES`).
 THREAT_RULE = 9
 
@@ -94,9 +102,9 @@ THREAT_RULE = 9
 def rule_from_states(states: Mapping[str, str | None], threat: str = "ignore") -> int:
     """Number of the first rule (module table) that matches the hard ``states``; with a
     threat variant other than ``ignore``, :data:`THREAT_RULE` where it applies."""
-    parent = "K" if threat.startswith("launch_") else "T"
+    parent = threat_parent(threat)
+    believed = parent is not None and states.get(parent) == fuzzy.YES
     threat = threat.removeprefix("launch_")
-    believed = threat != "ignore" and states.get(parent) == fuzzy.YES
     if states.get("W") == fuzzy.YES:
         return 1
     if states.get("F") == fuzzy.NO:
